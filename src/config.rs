@@ -1,0 +1,236 @@
+//! What to simulate (the scene) and how (the method). Validated before anything is allocated.
+
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// Which ISPH scheme to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Scheme {
+    /// The paper as published: PPE source from the plain SPH divergence, eq. (24),
+    /// mirror pressure copied, eq. (26).
+    Paper,
+    /// The default: PPE source from the trace of the renormalised velocity gradient and
+    /// hydrostatically corrected wall-ghost pressure (see docs/method.md for why).
+    Corrected,
+}
+
+/// Numerical method settings, shared by every scene.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Method {
+    pub scheme: Scheme,
+    /// Lind et al. (2012) particle shifting.
+    pub shifting: bool,
+    /// Courant number: dt = cfl * dx / max|u| (plus a gravity limit).
+    pub cfl: f64,
+    /// Relative residual the pressure solve must reach.
+    pub solver_tolerance: f64,
+    /// Worker threads for the particle loops and the solve (0 = all cores).
+    pub threads: usize,
+}
+
+impl Default for Method {
+    fn default() -> Self {
+        Method { scheme: Scheme::Corrected, shifting: true, cfl: 0.1, solver_tolerance: 1e-6, threads: 0 }
+    }
+}
+
+/// The pipe-emptying scene, in the tube frame: x from the closed end (0) to the open end (L),
+/// y from the bottom wall (0) to the top wall (d). Gravity g (sin θ, −cos θ).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PipeConfig {
+    /// Tube length L [m].
+    pub length: f64,
+    /// Tube height d [m] (the paper's d).
+    pub height: f64,
+    /// Inclination θ [deg], 0 (horizontal) to 90 (vertical), open end lower.
+    pub inclination_deg: f64,
+    /// Particles across d (the lattice row count is made odd, see scene::pipe).
+    pub particles_per_height: u32,
+    /// Density ρ [kg/m³].
+    pub density: f64,
+    /// Gravity g [m/s²].
+    pub gravity: f64,
+    /// Gate at the outlet plane, open from the bottom wall up to valve_opening·d (0..=1).
+    pub valve_opening: f64,
+}
+
+impl Default for PipeConfig {
+    fn default() -> Self {
+        PipeConfig {
+            length: 1.0,
+            height: 0.05,
+            inclination_deg: 0.0,
+            particles_per_height: 20,
+            density: 1000.0,
+            gravity: 9.81,
+            valve_opening: 1.0,
+        }
+    }
+}
+
+/// A closed tank at rest (hydrostatic validation): water depth `depth` in a box `width` wide.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TankConfig {
+    pub width: f64,
+    pub depth: f64,
+    pub particles_per_depth: u32,
+    pub density: f64,
+    pub gravity: f64,
+}
+
+/// Martin & Moyce / Koshizuka & Oka dam break: a column `a` wide and 2a high at the left of a
+/// tank `tank_length` long (4a in Koshizuka & Oka).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DamBreakConfig {
+    pub column_width: f64,
+    pub tank_length: f64,
+    pub particles_per_width: u32,
+    pub density: f64,
+    pub gravity: f64,
+}
+
+/// The scenes this engine knows. Nothing else.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum SceneConfig {
+    Pipe(PipeConfig),
+    Tank(TankConfig),
+    DamBreak(DamBreakConfig),
+}
+
+/// Largest particle count a scene may ask for (about 1.5 GB of solver state at ~10 kB/particle
+/// including the sparse matrix); beyond it the configuration is refused, not attempted.
+pub const MAX_PARTICLES: f64 = 2.0e6;
+
+fn positive(name: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::InvalidConfig(format!("{name} must be a positive finite number, got {v}")))
+    }
+}
+
+fn count(name: &str, n: u32, min: u32) -> Result<()> {
+    if n >= min {
+        Ok(())
+    } else {
+        Err(Error::InvalidConfig(format!("{name} must be at least {min}, got {n}")))
+    }
+}
+
+fn within(name: &str, v: f64, lo: f64, hi: f64) -> Result<()> {
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(Error::InvalidConfig(format!("{name} must lie in [{lo}, {hi}], got {v}")))
+    }
+}
+
+fn particle_budget(estimate: f64) -> Result<()> {
+    if estimate <= MAX_PARTICLES {
+        Ok(())
+    } else {
+        Err(Error::InvalidConfig(format!(
+            "the scene needs about {estimate:.3e} particles, more than the {MAX_PARTICLES:.0e} this \
+             build allows in memory; lower the resolution or the size"
+        )))
+    }
+}
+
+impl Method {
+    pub fn validate(&self) -> Result<()> {
+        within("cfl", self.cfl, 1e-4, 1.0)?;
+        within("solver_tolerance", self.solver_tolerance, 1e-14, 1e-2)?;
+        if self.threads > 1024 {
+            return Err(Error::InvalidConfig(format!("threads must be at most 1024, got {}", self.threads)));
+        }
+        Ok(())
+    }
+}
+
+impl SceneConfig {
+    /// Rough particle count (fluid only), for the memory check before allocation.
+    pub fn estimated_particles(&self) -> f64 {
+        match self {
+            SceneConfig::Pipe(c) => {
+                let n = c.particles_per_height as f64;
+                n * n * 1.16 * (c.length / c.height)
+            }
+            SceneConfig::Tank(c) => {
+                let n = c.particles_per_depth as f64;
+                n * n * 1.16 * (c.width / c.depth)
+            }
+            SceneConfig::DamBreak(c) => {
+                let n = c.particles_per_width as f64;
+                2.0 * n * n * 1.16
+            }
+        }
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            SceneConfig::Pipe(c) => {
+                positive("tube_length", c.length)?;
+                positive("tube_height", c.height)?;
+                positive("density", c.density)?;
+                positive("gravity", c.gravity)?;
+                within("inclination", c.inclination_deg, 0.0, 90.0)?;
+                within("valve_opening", c.valve_opening, 0.0, 1.0)?;
+                count("particles_per_height", c.particles_per_height, 4)?;
+                if c.length < 2.0 * c.height {
+                    return Err(Error::InvalidConfig(format!(
+                        "tube_length ({} m) must be at least twice tube_height ({} m)",
+                        c.length, c.height
+                    )));
+                }
+            }
+            SceneConfig::Tank(c) => {
+                positive("width", c.width)?;
+                positive("depth", c.depth)?;
+                positive("density", c.density)?;
+                positive("gravity", c.gravity)?;
+                count("particles_per_depth", c.particles_per_depth, 4)?;
+            }
+            SceneConfig::DamBreak(c) => {
+                positive("column_width", c.column_width)?;
+                positive("tank_length", c.tank_length)?;
+                positive("density", c.density)?;
+                positive("gravity", c.gravity)?;
+                count("particles_per_width", c.particles_per_width, 4)?;
+                if c.tank_length <= c.column_width {
+                    return Err(Error::InvalidConfig("tank_length must exceed column_width".into()));
+                }
+            }
+        }
+        particle_budget(self.estimated_particles())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid() {
+        assert!(SceneConfig::Pipe(PipeConfig::default()).validate().is_ok());
+        assert!(Method::default().validate().is_ok());
+    }
+
+    #[test]
+    fn bad_values_are_refused_with_a_message() {
+        let bad = [
+            PipeConfig { length: -1.0, ..Default::default() },
+            PipeConfig { height: 0.0, ..Default::default() },
+            PipeConfig { height: f64::NAN, ..Default::default() },
+            PipeConfig { inclination_deg: 91.0, ..Default::default() },
+            PipeConfig { particles_per_height: 0, ..Default::default() },
+            PipeConfig { particles_per_height: 100_000, ..Default::default() },
+            PipeConfig { valve_opening: 1.5, ..Default::default() },
+        ];
+        for c in bad {
+            match SceneConfig::Pipe(c.clone()).validate() {
+                Err(Error::InvalidConfig(m)) => assert!(!m.is_empty()),
+                other => panic!("{c:?} gave {other:?}"),
+            }
+        }
+    }
+}

@@ -1,0 +1,1 @@
+//! The two faces the library shows to hosts: the project's C API and FMI 2.0 Co-Simulation.

@@ -1,0 +1,17 @@
+//! pipe_isph: Incompressible SPH (a projection method) for the emptying of a closed 2D tube
+//! after one end is suddenly opened (Galhoz 2017), validated against Benjamin (1968).
+//!
+//! The numerical core (`sph`, `isph`, `scene`, `observe`) knows nothing of FFI or FMI;
+//! `ffi::capi` and `ffi::fmi2` are thin layers over [`Solver`].
+
+pub mod config;
+pub mod error;
+pub mod outputs;
+pub mod solver;
+
+pub mod ffi;
+
+pub use config::{DamBreakConfig, Method, PipeConfig, SceneConfig, Scheme, TankConfig};
+pub use error::{Error, Result};
+pub use outputs::Outputs;
+pub use solver::{Particles, Solver};
