@@ -9,6 +9,7 @@ pub mod error;
 pub mod observe;
 pub mod outputs;
 pub mod solver;
+pub mod vtk;
 
 pub mod ffi;
 
