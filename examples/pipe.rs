@@ -10,6 +10,8 @@
 
 #[path = "support/plot.rs"]
 mod plot;
+#[path = "support/summary.rs"]
+mod summary;
 
 use pipe_isph::{vtk, Method, PipeConfig, SceneConfig, Scheme, Solver};
 use std::io::Write;
@@ -61,6 +63,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let mut csv = std::io::BufWriter::new(std::fs::File::create(out.join("pipe.csv"))?);
     writeln!(csv, "time,front_position,front_speed,froude_number,froude_number_depth,cavity_depth,outflow_rate,liquid_volume,closed_end_pressure,particles")?;
     let mut series = Vec::new();
+    let mut history = Vec::new();
     let (mut next_print, mut next_vtk, mut frame) = (0.0, 0.0, 0);
     let mut snapshot_written = false;
     loop {
@@ -80,6 +83,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             o.outflow_rate, o.liquid_volume, o.closed_end_pressure, o.particles
         )?;
         series.push((o.time, o.front_position));
+        history.push(o);
         if o.time >= next_vtk - 1e-12 {
             vtk::write_particles(&out.join(format!("vtk/pipe_{frame:04}.vtk")), &solver.particles(), o.time)?;
             frame += 1;
@@ -101,11 +105,12 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         "done: t = {:.3} s ({} steps) in {wall:.1} s wall time; nose at {:.4} m; Benjamin's arrival {t_theory:.3} s",
         o.time, o.steps, o.front_position
     );
-    // Fr from the passage of the nose from 0.8 L to 0.3 L (long stretch: averages the stick-slip).
-    if let (Some(a), Some(b)) = (crossing(&series, 0.8 * length), crossing(&series, 0.3 * length)) {
-        let fr = 0.5 * length / (b - a) / (gravity * height).sqrt();
-        println!("Fr from the passage 0.8 L → 0.3 L: {fr:.4} (Benjamin: 0.5000)");
-    }
+    let m = summary::summarize(&history, &cfg);
+    println!(
+        "against Benjamin (horizontal): Fr (passage 0.8 L → 0.3 L) {:.4} vs 0.5; h/d {:.4} vs 0.5; \
+         q/(¼√(gd³)) {:.4} vs 1; arrival time ratio {:.4} vs 1",
+        m.froude_passage, m.depth_ratio, m.flow_ratio, m.arrival_ratio
+    );
     if plot::init_font() {
         plot::front_chart(&out.join("front.png"), &series, length, height, gravity)?;
         if !snapshot_written {
@@ -114,12 +119,4 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         println!("wrote {0}/pipe.csv, {0}/front.png, {0}/snapshot.png, {0}/vtk/ ({frame} frames)", out.display());
     }
     Ok(())
-}
-
-/// First time the nose passes `x` (linear interpolation between samples).
-fn crossing(series: &[(f64, f64)], x: f64) -> Option<f64> {
-    series.windows(2).find(|w| w[0].1 > x && w[1].1 <= x).map(|w| {
-        let f = (w[0].1 - x) / (w[0].1 - w[1].1);
-        w[0].0 + f * (w[1].0 - w[0].0)
-    })
 }
