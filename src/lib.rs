@@ -9,6 +9,9 @@ pub mod error;
 pub mod observe;
 pub mod outputs;
 pub mod solver;
+pub mod isph;
+pub mod scene;
+pub mod sph;
 
 pub mod ffi;
 

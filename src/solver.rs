@@ -1,11 +1,17 @@
 //! The public driver: build a scene, step it, read outputs, save and restore state.
 //!
-//! PLACEHOLDER (skeleton commit): this stub keeps the API compiling so the FFI layers can be
-//! built against it; the ISPH engine replaces the bodies, keeping the signatures.
+//! Each `Solver` owns its rayon thread pool and runs every step inside it; the results are
+//! bit-identical whatever the thread count (every parallel loop writes its own particle, every
+//! reduction is summed by fixed chunks in a fixed order).
 
 use crate::config::{Method, SceneConfig};
 use crate::error::{Error, Result};
+use crate::isph::stepper::{Fluid, Params, Stepper, Timings};
+use crate::observe::Observer;
 use crate::outputs::Outputs;
+use crate::scene::{self, Geometry, Lattice};
+use crate::sph::kernel::Wendland;
+use serde::{Deserialize, Serialize};
 
 /// Borrowed particle arrays, for visualisation (same order, same length).
 pub struct Particles<'a> {
@@ -18,43 +24,157 @@ pub struct Particles<'a> {
     pub free_surface: &'a [u8],
 }
 
-pub struct Solver {
+/// Smoothing length over particle spacing (the paper's horizontal runs).
+pub const H_OVER_DX: f64 = 1.5;
+
+/// Everything a run needs to continue: this is what `save_state` writes.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct State {
     scene: SceneConfig,
     method: Method,
     time: f64,
     steps: u64,
-    x: Vec<f64>,
-    y: Vec<f64>,
-    u: Vec<f64>,
-    v: Vec<f64>,
-    p: Vec<f64>,
-    fs: Vec<u8>,
+    fluid: Fluid,
+    dx: f64,
+    dy: f64,
+    volume: f64,
+    max_speed: f64,
+    observer: Option<Observer>,
+    wall_corrections: u64,
+    removed: u64,
+    last_iterations: u64,
 }
+
+/// Run statistics beyond `Outputs`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Diagnostics {
+    /// Particles reflected back after crossing a wall by less than dx, summed over the run.
+    pub wall_corrections: u64,
+    /// Particles removed beyond the outlet region, summed over the run.
+    pub removed: u64,
+    /// CG iterations of the last pressure solve.
+    pub last_iterations: u64,
+    /// Wall time split of the last step.
+    pub timings: Timings,
+}
+
+pub struct Solver {
+    st: State,
+    geometry: Geometry,
+    stepper: Stepper,
+    pool: rayon::ThreadPool,
+}
+
+const MAGIC: &[u8; 8] = b"PISPHST\0";
+const VERSION: u32 = 1;
 
 impl Solver {
     /// Validate the configuration and lay down the initial particles.
     pub fn new(scene: SceneConfig, method: Method) -> Result<Solver> {
         scene.validate()?;
         method.validate()?;
-        Ok(Solver { scene, method, time: 0.0, steps: 0, x: vec![], y: vec![], u: vec![], v: vec![], p: vec![], fs: vec![] })
+        let lat = Lattice::of(&scene);
+        let n = lat.x.len();
+        let observer = match &scene {
+            SceneConfig::Pipe(c) => Some(Observer::new(c, lat.dx, lat.volume)),
+            _ => None,
+        };
+        let fluid = Fluid { x: lat.x, y: lat.y, u: vec![0.0; n], v: vec![0.0; n], p: vec![0.0; n], fs: vec![0; n] };
+        let geometry = scene::geometry(&scene, H_OVER_DX * lat.dx, lat.dx, lat.dy);
+        let pool = build_pool(method.threads)?;
+        let mut s = Solver {
+            st: State {
+                scene,
+                method,
+                time: 0.0,
+                steps: 0,
+                fluid,
+                dx: lat.dx,
+                dy: lat.dy,
+                volume: lat.volume,
+                max_speed: 0.0,
+                observer,
+                wall_corrections: 0,
+                removed: 0,
+                last_iterations: 0,
+            },
+            geometry,
+            stepper: Stepper::default(),
+            pool,
+        };
+        s.observe();
+        Ok(s)
     }
 
     pub fn scene(&self) -> &SceneConfig {
-        &self.scene
+        &self.st.scene
     }
 
     pub fn method(&self) -> &Method {
-        &self.method
+        &self.st.method
     }
 
     /// Simulated time [s].
     pub fn time(&self) -> f64 {
-        self.time
+        self.st.time
     }
 
-    /// The time step the next `step()` would take (CFL and gravity limits) [s].
+    /// Initial particle spacing dx [m] (h = 1.5 dx).
+    pub fn spacing(&self) -> f64 {
+        self.st.dx
+    }
+
+    /// Area carried by each particle [m²].
+    pub fn particle_volume(&self) -> f64 {
+        self.st.volume
+    }
+
+    /// The pipe observer (front history, arrival time); None for the other scenes.
+    pub fn observer(&self) -> Option<&Observer> {
+        self.st.observer.as_ref()
+    }
+
+    pub fn diagnostics(&self) -> Diagnostics {
+        Diagnostics {
+            wall_corrections: self.st.wall_corrections,
+            removed: self.st.removed,
+            last_iterations: self.st.last_iterations,
+            timings: self.stepper.timings,
+        }
+    }
+
+    fn params(&self) -> Params {
+        let scene = &self.st.scene;
+        let g = scene::gravity(scene);
+        let gmag = (g[0] * g[0] + g[1] * g[1]).sqrt();
+        Params {
+            kernel: Wendland::new(H_OVER_DX * self.st.dx),
+            dx: self.st.dx,
+            dy: self.st.dy,
+            volume: self.st.volume,
+            density: scene::density(scene),
+            gravity: g,
+            scheme: self.st.method.scheme,
+            shifting: self.st.method.shifting,
+            tolerance: self.st.method.solver_tolerance,
+            runaway_speed: 20.0 * (gmag * scene::speed_scale_length(scene)).sqrt(),
+        }
+    }
+
+    /// The time step the next `step()` would take [s]: no particle may move more than
+    /// cfl·dx in it, with the actual largest speed U and gravity g: (U + g Δt) Δt = cfl·dx.
     pub fn next_dt(&self) -> f64 {
-        1e-3
+        let g = scene::gravity(&self.st.scene);
+        let gm = (g[0] * g[0] + g[1] * g[1]).sqrt();
+        let s = self.st.method.cfl * self.st.dx;
+        let u = self.st.max_speed;
+        if gm > 0.0 {
+            2.0 * s / (u + (u * u + 4.0 * gm * s).sqrt())
+        } else if u > 0.0 {
+            s / u
+        } else {
+            s
+        }
     }
 
     /// One time step of the stable size. Returns the step taken [s].
@@ -64,10 +184,30 @@ impl Solver {
 
     /// One time step, no longer than `max_dt` (used to land exactly on a communication point).
     pub fn step_limited(&mut self, max_dt: f64) -> Result<f64> {
+        if !(max_dt > 0.0) {
+            return Err(Error::InvalidConfig(format!("max_dt must be positive, got {max_dt}")));
+        }
         let dt = self.next_dt().min(max_dt);
-        self.time += dt;
-        self.steps += 1;
+        let prm = self.params();
+        let (st, stepper, geo) = (&mut self.st, &mut self.stepper, &self.geometry);
+        let (step, time) = (st.steps + 1, st.time);
+        let report = self.pool.install(|| stepper.step(&mut st.fluid, geo, &prm, dt, step, time))?;
+        st.time += dt;
+        st.steps += 1;
+        st.wall_corrections += report.wall_corrections;
+        st.removed += report.removed;
+        st.last_iterations = report.solve.map(|s| s.iterations as u64).unwrap_or(0);
+        st.max_speed = max_speed(&st.fluid);
+        self.observe();
         Ok(dt)
+    }
+
+    fn observe(&mut self) {
+        let st = &mut self.st;
+        if let Some(o) = st.observer.as_mut() {
+            let f = &st.fluid;
+            o.update(st.time, &f.x, &f.y, &f.u, &f.v, &f.p);
+        }
     }
 
     /// Step until `t_end`, landing on it exactly.
@@ -75,11 +215,15 @@ impl Solver {
         if !t_end.is_finite() {
             return Err(Error::InvalidConfig(format!("target time must be finite, got {t_end}")));
         }
-        while self.time < t_end {
-            let remaining = t_end - self.time;
+        while self.st.time < t_end {
+            let remaining = t_end - self.st.time;
+            if remaining <= 1e-12 * t_end.abs().max(1.0) {
+                self.st.time = t_end;
+                break;
+            }
             self.step_limited(remaining)?;
-            if t_end - self.time < 1e-12 * t_end.abs().max(1.0) {
-                self.time = t_end;
+            if t_end - self.st.time < 1e-12 * t_end.abs().max(1.0) {
+                self.st.time = t_end;
             }
         }
         Ok(())
@@ -90,35 +234,107 @@ impl Solver {
         if !(opening.is_finite() && (0.0..=1.0).contains(&opening)) {
             return Err(Error::InvalidConfig(format!("valve_opening must lie in [0, 1], got {opening}")));
         }
-        if let SceneConfig::Pipe(c) = &mut self.scene {
-            c.valve_opening = opening;
+        if let SceneConfig::Pipe(c) = &mut self.st.scene {
+            if c.valve_opening != opening {
+                c.valve_opening = opening;
+                self.geometry = scene::geometry(&self.st.scene, H_OVER_DX * self.st.dx, self.st.dx, self.st.dy);
+            }
         }
         Ok(())
     }
 
     pub fn outputs(&self) -> Outputs {
-        Outputs { time: self.time, steps: self.steps, ..Default::default() }
+        let st = &self.st;
+        let n = st.fluid.x.len();
+        let mut o = Outputs { time: st.time, steps: st.steps, particles: n as u64, ..Default::default() };
+        match &st.observer {
+            Some(obs) => {
+                let r = obs.outputs();
+                o.outflow_rate = r.outflow_rate;
+                o.front_position = r.front_position;
+                o.front_speed = r.front_speed;
+                o.froude_number = r.froude_number;
+                o.froude_number_depth = r.froude_number_depth;
+                o.cavity_depth = r.cavity_depth;
+                o.liquid_volume = r.liquid_volume;
+                o.closed_end_pressure = r.closed_end_pressure;
+            }
+            None => o.liquid_volume = n as f64 * st.volume,
+        }
+        for v in [
+            &mut o.outflow_rate,
+            &mut o.front_position,
+            &mut o.front_speed,
+            &mut o.froude_number,
+            &mut o.froude_number_depth,
+            &mut o.cavity_depth,
+            &mut o.liquid_volume,
+            &mut o.closed_end_pressure,
+        ] {
+            if !v.is_finite() {
+                *v = 0.0;
+            }
+        }
+        o
     }
 
     pub fn particles(&self) -> Particles<'_> {
-        Particles { x: &self.x, y: &self.y, u: &self.u, v: &self.v, p: &self.p, free_surface: &self.fs }
+        let f = &self.st.fluid;
+        Particles { x: &f.x, y: &f.y, u: &f.u, v: &f.v, p: &f.p, free_surface: &f.fs }
     }
 
-    /// The complete state as bytes (format-versioned); restoring it and stepping again gives
-    /// bit-identical results.
+    /// The complete state as bytes: an 8-byte magic, a u32 format version, then the bincode
+    /// payload. Restoring it and stepping again gives bit-identical results.
     pub fn save_state(&self) -> Vec<u8> {
-        let mut b = b"PISPH001".to_vec();
-        b.extend_from_slice(&self.time.to_le_bytes());
-        b.extend_from_slice(&self.steps.to_le_bytes());
+        let mut b = MAGIC.to_vec();
+        b.extend_from_slice(&VERSION.to_le_bytes());
+        // serialising plain data into a Vec cannot fail
+        b.extend_from_slice(&bincode::serialize(&self.st).unwrap_or_default());
         b
     }
 
     pub fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
-        if bytes.len() != 24 || &bytes[..8] != b"PISPH001" {
-            return Err(Error::BadState("not a pipe_isph state of this version".into()));
+        if bytes.len() < 12 || &bytes[..8] != MAGIC {
+            return Err(Error::BadState("not a pipe_isph solver state".into()));
         }
-        self.time = f64::from_le_bytes(bytes[8..16].try_into().unwrap());
-        self.steps = u64::from_le_bytes(bytes[16..24].try_into().unwrap());
+        let version = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
+        if version != VERSION {
+            return Err(Error::BadState(format!("state format version {version}, this build reads {VERSION}")));
+        }
+        let payload = &bytes[12..];
+        let st: State = bincode::deserialize(payload).map_err(|e| Error::BadState(format!("corrupt or truncated state: {e}")))?;
+        if bincode::serialized_size(&st).ok() != Some(payload.len() as u64) {
+            return Err(Error::BadState("state has trailing bytes".into()));
+        }
+        st.scene.validate().map_err(|e| Error::BadState(format!("state holds an invalid scene: {e}")))?;
+        st.method.validate().map_err(|e| Error::BadState(format!("state holds an invalid method: {e}")))?;
+        let f = &st.fluid;
+        let n = f.x.len();
+        if [f.y.len(), f.u.len(), f.v.len(), f.p.len(), f.fs.len()].iter().any(|&l| l != n) {
+            return Err(Error::BadState("particle arrays of different lengths".into()));
+        }
+        if !(st.dx > 0.0 && st.dy > 0.0 && st.volume > 0.0 && st.time.is_finite()) {
+            return Err(Error::BadState("invalid spacing or time".into()));
+        }
+        if f.x.iter().chain(&f.y).chain(&f.u).chain(&f.v).chain(&f.p).any(|v| !v.is_finite()) {
+            return Err(Error::BadState("non-finite particle data".into()));
+        }
+        let threads = self.st.method.threads;
+        self.st = st;
+        self.st.method.threads = threads;
+        self.geometry = scene::geometry(&self.st.scene, H_OVER_DX * self.st.dx, self.st.dx, self.st.dy);
         Ok(())
     }
+}
+
+fn build_pool(threads: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::InvalidConfig(format!("cannot start {threads} worker threads: {e}")))
+}
+
+/// Largest particle speed (max is exact in any order).
+fn max_speed(f: &Fluid) -> f64 {
+    f.u.iter().zip(&f.v).map(|(u, v)| (u * u + v * v).sqrt()).fold(0.0, f64::max)
 }

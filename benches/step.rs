@@ -1,0 +1,180 @@
+//! `cargo bench --bench step` : time per step and its split at ~10k/40k/160k particles, 1 vs 2
+//! threads. `cargo bench --bench step -- run [ppd] [L/d] [theta] [scheme] [shifting] [cfl]` :
+//! the pipe from opening until the nose reaches the closed end, with progress, Fr and h/d.
+
+use pipe_isph::{Method, PipeConfig, SceneConfig, Scheme, Solver};
+use std::time::Instant;
+
+fn pipe(ppd: u32, ld: f64, theta: f64) -> SceneConfig {
+    let d = 0.05;
+    SceneConfig::Pipe(PipeConfig { length: ld * d, height: d, inclination_deg: theta, particles_per_height: ppd, ..Default::default() })
+}
+
+fn run(args: &[String]) {
+    let ppd: u32 = args.first().and_then(|s| s.parse().ok()).unwrap_or(20);
+    let ld: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(20.0);
+    let theta: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.0);
+    let scheme = if args.get(3).map(|s| s == "paper").unwrap_or(false) { Scheme::Paper } else { Scheme::Corrected };
+    let shifting = args.get(4).map(|s| s != "noshift").unwrap_or(true);
+    let cfl: f64 = args.get(5).and_then(|s| s.parse().ok()).unwrap_or(0.1);
+    let threads: usize = args.get(6).and_then(|s| s.parse().ok()).unwrap_or(0);
+    let method = Method { scheme, shifting, cfl, threads, ..Default::default() };
+    let mut scene = pipe(ppd, ld, theta);
+    if let Some(a) = args.get(7).and_then(|s| s.parse::<f64>().ok()) {
+        if let SceneConfig::Pipe(c) = &mut scene { c.valve_opening = a; }
+    }
+    let (d, g): (f64, f64) = (0.05, 9.81);
+    let tau = (d / g).sqrt();
+    let mut s = Solver::new(scene, method).expect("config");
+    println!("particles {} dx {:.5}", s.particles().x.len(), s.spacing());
+    let wall = Instant::now();
+    let t_max = 4.0 * ld * tau;
+    let mut next_print = 0.0;
+    let mut fr_samples = vec![];
+    let mut a_samples = vec![];
+    let l = ld * d;
+    loop {
+        if let Err(e) = s.step() {
+            println!("ERROR {e}");
+            break;
+        }
+        let o = s.outputs();
+        // record Fr and h/d while the nose is between 0.8 L and 0.3 L
+        if o.front_position < 0.8 * l && o.front_position > 0.3 * l && o.cavity_depth > 0.0 {
+            fr_samples.push(o.froude_number);
+            a_samples.push(o.cavity_depth / d);
+        }
+        if o.time >= next_print {
+            let dg = s.diagnostics();
+            println!(
+                "t {:.3} steps {} n {} umax {:.3} xf/d {:.2} Fr {:.3} h/d {:.3} Fr36 {:.3} q/q0 {:.3} pce {:.1} it {} wallcorr {} wall {:.1}s",
+                o.time, o.steps, o.particles, s.particles().u.iter().zip(s.particles().v).map(|(u, v)| u.hypot(*v)).fold(0.0, f64::max), o.front_position / d, o.froude_number, o.cavity_depth / d,
+                o.froude_number_depth, o.outflow_rate / (0.25 * (g * d * d * d).sqrt()), o.closed_end_pressure,
+                dg.last_iterations, dg.wall_corrections, wall.elapsed().as_secs_f64()
+            );
+            next_print += 2.0 * tau;
+        }
+        if s.observer().and_then(|o| o.nose_arrival_time()).is_some() || o.time > t_max {
+            break;
+        }
+    }
+    let o = s.outputs();
+    let hist = s.observer().unwrap().front_history();
+    // passage-time Fr between 0.8 L and 0.3 L
+    let cross = |xf: f64| hist.iter().find(|s| s.1 <= xf).map(|s| s.0);
+    let fr_pass = match (cross(0.8 * l), cross(0.3 * l)) {
+        (Some(a), Some(b)) => 0.5 * l / (b - a) / (g * d).sqrt(),
+        _ => f64::NAN,
+    };
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    println!(
+        "END t {:.4} steps {} arrival {:?} (theory {:.4}) Fr_pass {:.4} Fr_mean {:.4} Frmax {:.4} h/d_mean {:.4} wallcorr {} wall {:.1}s",
+        o.time, o.steps, s.observer().unwrap().nose_arrival_time(), 2.0 * ld * tau, fr_pass, mean(&fr_samples),
+        fr_samples.iter().cloned().fold(0.0, f64::max), mean(&a_samples), s.diagnostics().wall_corrections,
+        wall.elapsed().as_secs_f64()
+    );
+}
+
+fn bench() {
+    println!("| particles | threads | steps | ms/step | neighbours | assembly | solve | update | CG it | us/particle-step |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for (ppd, ld) in [(20u32, 22.0), (40, 22.0), (80, 22.0)] {
+        for threads in [1usize, 2] {
+            let method = Method { threads, ..Default::default() };
+            let mut s = Solver::new(pipe(ppd, ld, 0.0), method).unwrap();
+            let n = s.particles().x.len();
+            for _ in 0..5 {
+                s.step().unwrap();
+            }
+            let steps = if ppd >= 80 { 10 } else { 30 };
+            let (mut tn, mut ta, mut ts, mut tu, mut it) = (0.0, 0.0, 0.0, 0.0, 0);
+            let w = Instant::now();
+            for _ in 0..steps {
+                s.step().unwrap();
+                let t = s.diagnostics().timings;
+                tn += t.neighbours;
+                ta += t.assembly;
+                ts += t.solve;
+                tu += t.update;
+                it += t.iterations;
+            }
+            let total = w.elapsed().as_secs_f64() / steps as f64;
+            let k = 1e3 / steps as f64;
+            println!(
+                "| {n} | {threads} | {steps} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} | {:.3} |",
+                total * 1e3, tn * k, ta * k, ts * k, tu * k, it / steps, total * 1e6 / n as f64
+            );
+        }
+    }
+}
+
+fn tank(args: &[String]) {
+    let ppd: u32 = args.first().and_then(|s| s.parse().ok()).unwrap_or(20);
+    let tend: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(2.0);
+    let h = 0.1;
+    let cfg = pipe_isph::TankConfig { width: 2.0 * h, depth: h, particles_per_depth: ppd, density: 1000.0, gravity: 9.81 };
+    let scheme = if args.get(2).map(|s| s == "paper").unwrap_or(false) { Scheme::Paper } else { Scheme::Corrected };
+    let shifting = args.get(3).map(|s| s != "noshift").unwrap_or(true);
+    let cfl: f64 = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(0.1);
+    let mut s = Solver::new(SceneConfig::Tank(cfg), Method { scheme, shifting, cfl, ..Default::default() }).unwrap();
+    let w = Instant::now();
+    let mut next = 0.0;
+    while s.time() < tend {
+        if let Err(e) = s.step() { println!("ERROR {e}"); break; }
+        if s.time() >= next {
+            let p = s.particles();
+            let umax = p.u.iter().zip(p.v).map(|(u, v)| (u * u + v * v).sqrt()).fold(0.0, f64::max);
+            let mut emax: f64 = 0.0;
+            let mut at = (0.0, 0.0);
+            for i in 0..p.x.len() {
+                if p.y[i] < 0.8 * h {
+                    let e = (p.p[i] - 1000.0 * 9.81 * (h - p.y[i])).abs() / (1000.0 * 9.81 * h);
+                    if e > emax { emax = e; at = (p.x[i], p.y[i]); }
+                }
+            }
+            let t = s.diagnostics().timings;
+            println!("t {:.3} steps {} umax/sqrt(gH) {:.2e} max p err {:.3e} at {:?} it {} corr {} nb {:.2}ms asm {:.2}ms solve {:.2}ms upd {:.2}ms wall {:.1}",
+                s.time(), s.outputs().steps, umax / (9.81f64 * h).sqrt(), emax, at, t.iterations, s.diagnostics().wall_corrections,
+                t.neighbours*1e3, t.assembly*1e3, t.solve*1e3, t.update*1e3, w.elapsed().as_secs_f64());
+            next += 0.1;
+        }
+    }
+}
+
+fn dbg(args: &[String]) {
+    let ppd: u32 = args.first().and_then(|s| s.parse().ok()).unwrap_or(10);
+    let h = 0.1;
+    let cfg = pipe_isph::TankConfig { width: 2.0 * h, depth: h, particles_per_depth: ppd, density: 1000.0, gravity: 9.81 };
+    let nsteps: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(1);
+    let closed = args.get(2).map(|s| s == "closed").unwrap_or(false);
+    let mut s = if closed {
+        Solver::new(pipe(ppd, 5.0, 0.0), Method::default()).unwrap()
+    } else {
+        Solver::new(SceneConfig::Tank(cfg), Method::default()).unwrap()
+    };
+    if closed { s.set_valve_opening(0.0).unwrap(); }
+    for _ in 0..nsteps { s.step().unwrap(); }
+    let p = s.particles();
+    let mut idx: Vec<usize> = (0..p.x.len()).collect();
+    idx.sort_by(|&a, &b| (p.u[b].hypot(p.v[b])).partial_cmp(&p.u[a].hypot(p.v[a])).unwrap());
+    for &i in idx.iter().take(15) {
+        println!("i {i} x {:.4} y {:.4} u {:.4} v {:.4} p {:.1} p_hyd {:.1} fs {}", p.x[i], p.y[i], p.u[i], p.v[i], p.p[i], 9810.0 * (h - p.y[i]), p.free_surface[i]);
+    }
+    let ytop = p.y.iter().cloned().fold(0.0, f64::max);
+    for i in 0..p.x.len() { if (p.x[i] - 0.1).abs() < 0.006 { println!("col x {:.4} y {:.4} p {:.1} p(ytop) {:.1} v {:.4} u {:.4} fs {}", p.x[i], p.y[i], p.p[i], 9810.0 * (ytop - p.y[i]), p.v[i], p.u[i], p.free_surface[i]); } }
+    let fsn: Vec<_> = (0..p.x.len()).filter(|&i| p.free_surface[i] != 0).map(|i| (format!("{:.3}", p.x[i]), format!("{:.3}", p.y[i]))).collect();
+    println!("fs {} : {:?}", fsn.len(), &fsn[..fsn.len().min(60)]);
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).filter(|a| a != "--bench").collect();
+    if args.first().map(|s| s == "dbg").unwrap_or(false) {
+        dbg(&args[1..]);
+    } else if args.first().map(|s| s == "tank").unwrap_or(false) {
+        tank(&args[1..]);
+    } else if args.first().map(|s| s == "run").unwrap_or(false) {
+        run(&args[1..]);
+    } else {
+        bench();
+    }
+}

@@ -1,0 +1,15 @@
+//! One time step of the projection method (section 5): predictor, pressure Poisson equation,
+//! corrector, move, shift.
+
+pub mod ppe;
+pub mod stepper;
+
+/// Lind et al. (2012): a particle whose ∇·r falls below this (2 in a full 2D neighbourhood,
+/// about 1 on a flat surface) carries the free-surface condition p = 0.
+pub const FREE_SURFACE_DIV_R: f64 = 1.5;
+
+/// Shifting diffusion coefficient D = A h |u| Δt (Skillen et al. 2013 form of Lind's shifting).
+pub const SHIFT_A: f64 = 2.0;
+
+/// Largest shift per step, as a fraction of dx (a safety limiter; rarely active).
+pub const SHIFT_MAX: f64 = 0.2;

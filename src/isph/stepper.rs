@@ -1,0 +1,552 @@
+//! predictor → PPE → corrector → move → shift, for fluid particles 0..n and wall ghosts
+//! regenerated every step. Every parallel loop writes only its own particle's result.
+
+use super::ppe::{Ppe, SolveStats};
+use super::{FREE_SURFACE_DIV_R, SHIFT_A, SHIFT_MAX};
+use crate::config::Scheme;
+use crate::error::{Error, Result};
+use crate::scene::Geometry;
+use crate::sph::kernel::Wendland;
+use crate::sph::neighbours::{CellList, SearchError};
+use crate::sph::operators as op;
+use crate::sph::par::{self, SharedMut};
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// The particle state the step advances (owned by the solver; this is what is saved).
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct Fluid {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+    pub p: Vec<f64>,
+    pub fs: Vec<u8>,
+}
+
+/// Constants of a run.
+#[derive(Clone, Copy, Debug)]
+pub struct Params {
+    pub kernel: Wendland,
+    pub dx: f64,
+    /// Row spacing of the initial lattice.
+    pub dy: f64,
+    pub volume: f64,
+    pub density: f64,
+    pub gravity: [f64; 2],
+    pub scheme: Scheme,
+    pub shifting: bool,
+    pub tolerance: f64,
+    /// Speed above which the run is declared diverged [m/s].
+    pub runaway_speed: f64,
+}
+
+/// Wall-clock split of the last step [s].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Timings {
+    pub neighbours: f64,
+    pub assembly: f64,
+    pub solve: f64,
+    pub update: f64,
+    pub iterations: usize,
+    pub unknowns: usize,
+    pub nnz: usize,
+}
+
+/// What one step did besides moving particles.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StepReport {
+    /// Particles that crossed a wall by less than dx and were reflected back.
+    pub wall_corrections: u64,
+    /// Particles removed beyond the outlet region.
+    pub removed: u64,
+    pub solve: Option<SolveStatsCopy>,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SolveStatsCopy {
+    pub iterations: usize,
+    pub relative_residual: f64,
+}
+
+/// Scratch of a step, reused.
+#[derive(Default)]
+pub struct Stepper {
+    ax: Vec<f64>,
+    ay: Vec<f64>,
+    au: Vec<f64>,
+    av: Vec<f64>,
+    ap: Vec<f64>,
+    /// ghost g (index nf + g): source and kind
+    gsrc: Vec<u32>,
+    gkind: Vec<u8>,
+    cells: CellList,
+    divr: Vec<f64>,
+    fs: Vec<u8>,
+    minv: Vec<[f64; 4]>,
+    div: Vec<f64>,
+    unknown: Vec<u32>,
+    row_of: Vec<u32>,
+    ppe: Ppe,
+    nx: Vec<f64>,
+    ny: Vec<f64>,
+    nu: Vec<f64>,
+    nv: Vec<f64>,
+    np: Vec<f64>,
+    gcx: Vec<f64>,
+    dval: Vec<f64>,
+    gcy: Vec<f64>,
+    flag: Vec<u8>,
+    pub timings: Timings,
+}
+
+const NONE: u32 = u32::MAX;
+
+fn grow<T: Clone + Default>(v: &mut Vec<T>, n: usize) {
+    if v.len() < n {
+        v.resize(n, T::default());
+    }
+}
+
+impl Stepper {
+    /// The free-surface flags and the t = 0⁺ state only need the neighbour lists; `step` does
+    /// everything. On error the fluid is left as it was before the step.
+    pub fn step(&mut self, fl: &mut Fluid, geo: &Geometry, prm: &Params, dt: f64, step: u64, time: f64) -> Result<StepReport> {
+        let t0 = Instant::now();
+        let nf = fl.x.len();
+        let k = &prm.kernel;
+        let g = prm.gravity;
+        let rho = prm.density;
+        let vol = prm.volume;
+        let diverged = |what: String| Error::Diverged { step, time, what };
+
+        // --- ghosts -------------------------------------------------------------------------
+        self.ax.clear();
+        self.ay.clear();
+        self.ax.extend_from_slice(&fl.x);
+        self.ay.extend_from_slice(&fl.y);
+        self.gsrc.clear();
+        self.gkind.clear();
+        for i in 0..nf {
+            let (ax, ay, gsrc, gkind) = (&mut self.ax, &mut self.ay, &mut self.gsrc, &mut self.gkind);
+            geo.ghosts_of(fl.x[i], fl.y[i], k.support, |kind, gx, gy| {
+                ax.push(gx);
+                ay.push(gy);
+                gsrc.push(i as u32);
+                gkind.push(kind as u8);
+            });
+        }
+        let ng = self.gsrc.len();
+        let nt = nf + ng;
+        // Corrected scheme: hydrostatic splitting p = ρ g·x + p̃. The ghosts copy p̃, which is
+        // the hydrostatically corrected ghost pressure p_ghost = p_src + ρ g·(x_ghost − x_src)
+        // (dp/dn = ρ g·n on the wall); gravity then acts through the exact corrected gradient
+        // of the linear ρ g·x, so the state at rest is an exact discrete equilibrium.
+        // Paper scheme: p̃ = p, ghosts copy it, eq. (26).
+        let split = prm.scheme == Scheme::Corrected;
+        let p_h = |x: f64, y: f64| if split { rho * (g[0] * x + g[1] * y) } else { 0.0 };
+
+        // --- neighbours ---------------------------------------------------------------------
+        {
+            let (ax, ay, gsrc, gkind) = (&self.ax, &self.ay, &self.gsrc, &self.gkind);
+            let accept = |i: usize, j: usize| {
+                if j < nf {
+                    return Some(1.0);
+                }
+                let s = gsrc[j - nf] as usize;
+                let kind = gkind[j - nf] as usize;
+                geo.sees(kind, ax[i], ay[i], ax[s], ay[s]).then(|| geo.weight(kind))
+            };
+            self.cells.build(ax, ay, nf, k, accept).map_err(|e| match e {
+                SearchError::Extent(w, h) => diverged(format!("particles spread over {w:.3e} × {h:.3e} m")),
+                SearchError::Crowded(i) => diverged(format!(
+                    "particle {i} at ({:.5}, {:.5}) m has more than {} neighbours (particles clustered)",
+                    fl.x[i], fl.y[i], crate::sph::neighbours::MAX_NEIGHBOURS
+                )),
+            })?;
+        }
+        let t1 = Instant::now();
+
+        // --- free surface, correction matrices ----------------------------------------------
+        grow(&mut self.divr, nf);
+        grow(&mut self.fs, nf);
+        grow(&mut self.minv, nf);
+        grow(&mut self.gcx, nf);
+        grow(&mut self.gcy, nf);
+        {
+            let cells = &self.cells;
+            self.divr[..nf]
+                .par_iter_mut()
+                .zip(self.fs[..nf].par_iter_mut())
+                .zip(self.minv[..nf].par_iter_mut())
+                .zip(self.gcx[..nf].par_iter_mut().zip(self.gcy[..nf].par_iter_mut()))
+                .enumerate()
+                .with_min_len(256)
+                .for_each(|(i, (((dr, f), m), (gx, gy)))| {
+                    let nbs = cells.of(i);
+                    *dr = op::div_r(nbs, vol);
+                    *f = (*dr < FREE_SURFACE_DIV_R) as u8;
+                    *m = op::correction_inverse(nbs, vol);
+                    let (mut sx, mut sy) = (0.0, 0.0);
+                    for nb in nbs {
+                        sx += nb.f * nb.rx;
+                        sy += nb.f * nb.ry;
+                    }
+                    // ∇C = Σ V ∇ᵢWᵢⱼ, pointing into the liquid at a surface
+                    *gx = vol * sx;
+                    *gy = vol * sy;
+                });
+        }
+        if nf > 0 && !self.fs[..nf].iter().any(|&f| f != 0) {
+            // A closed, full container (e.g. the gate shut): pressure is fixed up to a
+            // constant; pin p = 0 at the highest particle (lowest index among equals).
+            let mut best = 0;
+            for i in 1..nf {
+                if -(g[0] * fl.x[i] + g[1] * fl.y[i]) > -(g[0] * fl.x[best] + g[1] * fl.y[best]) {
+                    best = i;
+                }
+            }
+            self.fs[best] = 1;
+        }
+
+        // Dirichlet values. The free surface lies half a row (dy/2) beyond the centres of the
+        // surface particles along the outward normal n = −∇C/|∇C|: where the surface faces up,
+        // the particle sits below it and carries p = ρ (−g·n)⁺ dy/2 (the hydrostatic pressure of
+        // that half row; zero on vertical and downward-facing surfaces, e.g. a falling jet).
+        // Paper scheme: p = 0, eq. (27).
+        grow(&mut self.dval, nf);
+        {
+            let (fs, gcx, gcy) = (&self.fs, &self.gcx, &self.gcy);
+            let half = 0.5 * prm.dy;
+            self.dval[..nf].par_iter_mut().enumerate().with_min_len(256).for_each(|(i, dv)| {
+                *dv = if fs[i] == 0 || !split {
+                    0.0
+                } else {
+                    let l = (gcx[i] * gcx[i] + gcy[i] * gcy[i]).sqrt();
+                    let gn = if l > 0.0 { -(g[0] * gcx[i] + g[1] * gcy[i]) / l } else { 0.0 };
+                    rho * (-gn).max(0.0) * half - p_h(fl.x[i], fl.y[i])
+                };
+            });
+        }
+
+        // --- predictor: v* = vⁿ + g Δt, eq. (23) ------------------------------------------
+        // (split: g Δt is carried by the hydrostatic part, v* − g Δt = vⁿ is what is
+        // projected; its divergence is that of v*, as ∇·g = 0.) Ghosts: v* mirrored, v·n = 0.
+        let gdt = if split { [0.0, 0.0] } else { [g[0] * dt, g[1] * dt] };
+        self.au.clear();
+        self.av.clear();
+        self.au.extend(fl.u.iter().map(|u| u + gdt[0]));
+        self.av.extend(fl.v.iter().map(|v| v + gdt[1]));
+        for gi in 0..ng {
+            let s = self.gsrc[gi] as usize;
+            let kind = self.gkind[gi] as usize;
+            let (gu, gv) = geo.mirror_velocity(kind, self.au[s], self.av[s]);
+            self.au.push(gu);
+            self.av.push(gv);
+        }
+
+        // --- PPE source -----------------------------------------------------------------------
+        grow(&mut self.div, nf);
+        {
+            let (cells, au, av, minv, fs) = (&self.cells, &self.au, &self.av, &self.minv, &self.fs);
+            let corrected = prm.scheme == Scheme::Corrected && std::env::var("PISPH_PLAINDIV").is_err();
+            self.div[..nf].par_iter_mut().enumerate().with_min_len(256).for_each(|(i, d)| {
+                *d = if fs[i] != 0 {
+                    0.0
+                } else {
+                    let m = if corrected { Some(&minv[i]) } else { None };
+                    op::divergence(cells.of(i), vol, au[i], av[i], au, av, m)
+                };
+            });
+        }
+
+        // --- assemble ---------------------------------------------------------------------------
+        grow(&mut self.unknown, nf);
+        self.row_of.clear();
+        for i in 0..nf {
+            if self.fs[i] == 0 {
+                self.unknown[i] = self.row_of.len() as u32;
+                self.row_of.push(i as u32);
+            } else {
+                self.unknown[i] = NONE;
+            }
+        }
+        let nu = self.row_of.len();
+        self.ppe.resize(nu);
+        {
+            let (cells, unknown, gsrc, div, row_of, dval) = (&self.cells, &self.unknown, &self.gsrc, &self.div, &self.row_of, &self.dval);
+            let ppe = &mut self.ppe;
+            let stride = crate::sph::neighbours::MAX_NEIGHBOURS;
+            let src_coef = -rho / dt;
+            let (diag, rhs, sol, count) = (SharedMut(ppe.diag.as_mut_ptr()), SharedMut(ppe.rhs.as_mut_ptr()), SharedMut(ppe.sol.as_mut_ptr()), SharedMut(ppe.count.as_mut_ptr()));
+            let (cols, vals) = (SharedMut(ppe.cols.as_mut_ptr()), SharedMut(ppe.vals.as_mut_ptr()));
+            let p_old = &fl.p;
+            (0..nu).into_par_iter().with_min_len(256).for_each(|r| {
+                let i = row_of[r] as usize;
+                let mut dg = 0.0;
+                let mut b = src_coef * div[i];
+                let mut m = 0usize;
+                for nb in cells.of(i) {
+                    let c = op::brookshaw_coefficient(nb, vol);
+                    let j = nb.j as usize;
+                    let src = if j < nf { j } else { gsrc[j - nf] as usize };
+                    if src == i {
+                        continue; // p̃ᵢ − p̃ᵢ of its own ghost
+                    }
+                    dg += c;
+                    let col = unknown[src];
+                    if col == NONE {
+                        b += c * dval[src]; // a Dirichlet neighbour (or its ghost)
+                    } else {
+                        // SAFETY: row r owns slots r*stride..r*stride+stride; m < stride since
+                        // a row has at most MAX_NEIGHBOURS neighbours.
+                        unsafe {
+                            cols.write(r * stride + m, col);
+                            vals.write(r * stride + m, -c);
+                        }
+                        m += 1;
+                    }
+                }
+                unsafe {
+                    diag.write(r, dg);
+                    rhs.write(r, b);
+                    sol.write(r, p_old[i] - p_h(fl.x[i], fl.y[i]));
+                    count.write(r, m as u32);
+                }
+            });
+        }
+        let t2 = Instant::now();
+
+        // --- solve ----------------------------------------------------------------------------
+        let max_iter = 20_000usize.max(4 * (nu as f64).sqrt() as usize);
+        let stats: SolveStats = self.ppe.solve_cg(prm.tolerance, max_iter);
+        if !stats.converged {
+            return Err(Error::SolverFailed { step, time, iterations: stats.iterations, relative_residual: stats.relative_residual });
+        }
+        let t3 = Instant::now();
+
+        // pressures of all particles
+        grow(&mut self.np, nf);
+        self.ap.clear();
+        for i in 0..nf {
+            let u = self.unknown[i];
+            self.ap.push(if u == NONE { self.dval[i] } else { self.ppe.sol[u as usize] });
+        }
+        for gi in 0..ng {
+            let s = self.gsrc[gi] as usize;
+            let v = self.ap[s];
+            self.ap.push(v);
+        }
+        debug_assert_eq!(self.ap.len(), nt);
+
+        // --- corrector, eq. (29)-(31) ------------------------------------------------------
+        for v in [&mut self.nx, &mut self.ny, &mut self.nu, &mut self.nv] {
+            grow(v, nf);
+        }
+        {
+            let (cells, ap, au, av, minv) = (&self.cells, &self.ap, &self.au, &self.av, &self.minv);
+            let c = dt / rho;
+            let dbg_nocorr = std::env::var("PISPH_NOCORR").is_ok();
+            self.nx[..nf]
+                .par_iter_mut()
+                .zip(self.ny[..nf].par_iter_mut())
+                .zip(self.nu[..nf].par_iter_mut().zip(self.nv[..nf].par_iter_mut()))
+                .enumerate()
+                .with_min_len(256)
+                .for_each(|(i, ((x, y), (u, v)))| {
+                    let gs = op::gradient_sum(cells.of(i), vol, ap[i], |j| ap[j]);
+                    let gp = if dbg_nocorr { gs } else { op::apply(&minv[i], gs) };
+                    *u = au[i] - c * gp[0];
+                    *v = av[i] - c * gp[1];
+                    *x = fl.x[i] + *u * dt;
+                    *y = fl.y[i] + *v * dt;
+                });
+        }
+
+        // --- shifting (Lind et al. 2012, surface-normal component removed near the surface) ---
+        if prm.shifting {
+            let (cells, fs, gcx, gcy) = (&self.cells, &self.fs, &self.gcx, &self.gcy);
+            let (h, dx) = (k.h, prm.dx);
+            let (nu_, nv_) = (&self.nu, &self.nv);
+            self.nx[..nf].par_iter_mut().zip(self.ny[..nf].par_iter_mut()).enumerate().with_min_len(256).for_each(|(i, (x, y))| {
+                let speed = (nu_[i] * nu_[i] + nv_[i] * nv_[i]).sqrt();
+                let dcoef = SHIFT_A * h * speed * dt;
+                if dcoef == 0.0 {
+                    return;
+                }
+                let (mut sx, mut sy) = (-dcoef * gcx[i], -dcoef * gcy[i]);
+                // surface normal: ∇C points into the liquid; average the normals of the
+                // free-surface particles around (and including) i.
+                let (mut mx, mut my, mut near) = (0.0, 0.0, false);
+                let normal = |j: usize| {
+                    let l = (gcx[j] * gcx[j] + gcy[j] * gcy[j]).sqrt();
+                    if l > 0.0 {
+                        (-gcx[j] / l, -gcy[j] / l)
+                    } else {
+                        (0.0, 0.0)
+                    }
+                };
+                if fs[i] != 0 {
+                    let (a, b) = normal(i);
+                    mx += k.w(0.0) * a;
+                    my += k.w(0.0) * b;
+                    near = true;
+                }
+                for nb in cells.of(i) {
+                    let j = nb.j as usize;
+                    if j < nf && fs[j] != 0 {
+                        let (a, b) = normal(j);
+                        mx += nb.w * a;
+                        my += nb.w * b;
+                        near = true;
+                    }
+                }
+                if near {
+                    let l = (mx * mx + my * my).sqrt();
+                    if l > 0.0 {
+                        let (a, b) = (mx / l, my / l);
+                        let dn = sx * a + sy * b;
+                        sx -= dn * a;
+                        sy -= dn * b;
+                    }
+                }
+                let s = (sx * sx + sy * sy).sqrt();
+                let cap = SHIFT_MAX * dx;
+                if s > cap {
+                    sx *= cap / s;
+                    sy *= cap / s;
+                }
+                *x += sx;
+                *y += sy;
+            });
+        }
+
+        // --- walls: reflect a particle that crossed one by less than dx; more is divergence --
+        grow(&mut self.flag, nf);
+        let bad = {
+            let (dx, runaway) = (prm.dx, prm.runaway_speed);
+            self.nx[..nf]
+                .par_iter_mut()
+                .zip(self.ny[..nf].par_iter_mut())
+                .zip(self.nu[..nf].par_iter_mut().zip(self.nv[..nf].par_iter_mut()))
+                .zip(self.flag[..nf].par_iter_mut())
+                .enumerate()
+                .with_min_len(256)
+                .filter_map(|(i, (((x, y), (u, v)), flag))| {
+                    *flag = 0;
+                    for w in &geo.walls {
+                        let (d0, _) = w.local(fl.x[i], fl.y[i]);
+                        let (d1, t1) = w.local(*x, *y);
+                        if d0 >= 0.0 && d1 < 0.0 && t1 >= w.lo && t1 <= w.hi {
+                            if -d1 > dx {
+                                return Some((i, format!(
+                                    "particle {i} went through a wall: from ({:.5}, {:.5}) to ({:.5}, {:.5}) m, {:.2} dx behind it",
+                                    fl.x[i], fl.y[i], *x, *y, -d1 / dx
+                                )));
+                            }
+                            let (mx, my) = w.mirror(*x, *y);
+                            let (mu, mv) = w.mirror_velocity(*u, *v);
+                            *x = mx;
+                            *y = my;
+                            *u = mu;
+                            *v = mv;
+                            *flag = 1;
+                        }
+                    }
+                    let sp = (*u * *u + *v * *v).sqrt();
+                    if !(x.is_finite() && y.is_finite()) {
+                        return Some((i, format!("position of particle {i} is not finite (was at ({:.5}, {:.5}) m)", fl.x[i], fl.y[i])));
+                    }
+                    if !sp.is_finite() {
+                        return Some((i, format!("velocity of particle {i} at ({:.5}, {:.5}) m is not finite", fl.x[i], fl.y[i])));
+                    }
+                    if sp > runaway {
+                        return Some((i, format!(
+                            "speed of particle {i} at ({:.5}, {:.5}) m is {sp:.3e} m/s, above the runaway limit {runaway:.3e} m/s",
+                            *x, *y
+                        )));
+                    }
+                    None
+                })
+                .min_by_key(|(i, _)| *i)
+        };
+        if let Some((_, what)) = bad {
+            return Err(diverged(what));
+        }
+        if let Some(i) = (0..nf).find(|&i| !self.ap[i].is_finite()) {
+            return Err(diverged(format!("pressure of particle {i} at ({:.5}, {:.5}) m is not finite", fl.x[i], fl.y[i])));
+        }
+        let wall_corrections = self.flag[..nf].iter().filter(|&&f| f != 0).count() as u64;
+
+        // --- commit, removing particles that left the region ---------------------------------
+        let mut m = 0;
+        fl.fs.resize(nf, 0);
+        for i in 0..nf {
+            if geo.keeps(self.nx[i], self.ny[i]) {
+                fl.x[m] = self.nx[i];
+                fl.y[m] = self.ny[i];
+                fl.u[m] = self.nu[i];
+                fl.v[m] = self.nv[i];
+                fl.p[m] = self.ap[i] + p_h(fl.x[i], fl.y[i]);
+                fl.fs[m] = self.fs[i];
+                m += 1;
+            }
+        }
+        let removed = (nf - m) as u64;
+        for a in [&mut fl.x, &mut fl.y, &mut fl.u, &mut fl.v, &mut fl.p] {
+            a.truncate(m);
+        }
+        fl.fs.truncate(m);
+        let t4 = Instant::now();
+        self.timings = Timings {
+            neighbours: (t1 - t0).as_secs_f64(),
+            assembly: (t2 - t1).as_secs_f64(),
+            solve: (t3 - t2).as_secs_f64(),
+            update: (t4 - t3).as_secs_f64(),
+            iterations: stats.iterations,
+            unknowns: nu,
+            nnz: self.ppe.nnz(),
+        };
+        let _ = par::CHUNK;
+        Ok(StepReport {
+            wall_corrections,
+            removed,
+            solve: Some(SolveStatsCopy { iterations: stats.iterations, relative_residual: stats.relative_residual }),
+        })
+    }
+
+    /// Operators on a given particle set, for tests: neighbour lists with the scene's ghosts.
+    pub fn neighbours_only(&mut self, x: &[f64], y: &[f64], geo: &Geometry, k: &Wendland) -> &CellList {
+        self.ax.clear();
+        self.ay.clear();
+        self.ax.extend_from_slice(x);
+        self.ay.extend_from_slice(y);
+        self.gsrc.clear();
+        self.gkind.clear();
+        let nf = x.len();
+        for i in 0..nf {
+            let (ax, ay, gsrc, gkind) = (&mut self.ax, &mut self.ay, &mut self.gsrc, &mut self.gkind);
+            geo.ghosts_of(x[i], y[i], k.support, |kind, gx, gy| {
+                ax.push(gx);
+                ay.push(gy);
+                gsrc.push(i as u32);
+                gkind.push(kind as u8);
+            });
+        }
+        let (ax, ay, gsrc, gkind) = (&self.ax, &self.ay, &self.gsrc, &self.gkind);
+        let _ = self.cells.build(ax, ay, nf, k, |i, j| {
+            if j < nf {
+                return Some(1.0);
+            }
+            let s = gsrc[j - nf] as usize;
+            let kind = gkind[j - nf] as usize;
+            geo.sees(kind, ax[i], ay[i], ax[s], ay[s]).then(|| geo.weight(kind))
+        });
+        &self.cells
+    }
+
+    /// All particle positions of the last neighbour build (fluid, then ghosts).
+    pub fn all_positions(&self) -> (&[f64], &[f64]) {
+        (&self.ax, &self.ay)
+    }
+}
