@@ -10,6 +10,9 @@ pub mod observe;
 pub mod outputs;
 pub mod solver;
 pub mod vtk;
+pub mod isph;
+pub mod scene;
+pub mod sph;
 
 pub mod ffi;
 
