@@ -1,0 +1,58 @@
+//! The checked-in generated files are what the code generates: fmu/modelDescription.xml from
+//! the variable table, include/pipe_isph.h from src/ffi/capi.rs by cbindgen. Run with
+//! PIPE_ISPH_UPDATE=1 (or `cargo xtask fmu`, for the description) to rewrite them.
+
+use std::path::Path;
+
+fn compare_or_update(path: &str, generated: &str, how: &str) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
+    if std::env::var_os("PIPE_ISPH_UPDATE").is_some() {
+        std::fs::write(&path, generated).unwrap();
+        return;
+    }
+    let checked_in = std::fs::read_to_string(&path).unwrap_or_default();
+    assert!(
+        checked_in == generated,
+        "{} is out of date: regenerate it with {how}",
+        path.display()
+    );
+}
+
+#[test]
+fn model_description_is_up_to_date() {
+    compare_or_update(
+        "fmu/modelDescription.xml",
+        &pipe_isph::ffi::fmi2::model_description_xml(),
+        "`cargo xtask fmu` or PIPE_ISPH_UPDATE=1 cargo test --release --test ffi_generated",
+    );
+}
+
+/// include/pipe_isph.h as cbindgen generates it from src/ffi/capi.rs alone (the fmi2 functions
+/// belong to the standard's header).
+pub fn generate_header() -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let config = cbindgen::Config::from_file(root.join("cbindgen.toml")).expect("cbindgen.toml");
+    let mut out = Vec::new();
+    cbindgen::Builder::new()
+        .with_config(config)
+        .with_src(root.join("src/ffi/capi.rs"))
+        .generate()
+        .expect("cbindgen generates the header")
+        .write(&mut out);
+    String::from_utf8(out).unwrap()
+}
+
+#[test]
+fn c_header_is_up_to_date() {
+    compare_or_update(
+        "include/pipe_isph.h",
+        &generate_header(),
+        "PIPE_ISPH_UPDATE=1 cargo test --release --test ffi_generated",
+    );
+}
+
+#[test]
+fn guid_in_description_is_the_compiled_guid() {
+    let xml = pipe_isph::ffi::fmi2::model_description_xml();
+    assert!(xml.contains(&format!("guid=\"{}\"", pipe_isph::ffi::fmi2::GUID)));
+}
