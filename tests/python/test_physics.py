@@ -1,0 +1,100 @@
+"""The physics a master sees (the spec, from Benjamin 1968): a horizontal tube empties with a
+cavity whose nose runs at Fr = c / sqrt(g d) = 1/2, the liquid leaving at q = 0.25 sqrt(g d^3)
+per unit width; a closed valve keeps the tube full, and closing it stops the outflow.
+Coarse resolution (12 particles across d, L = 20 d)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import COARSE, D, G, L, benjamin_flow, benjamin_speed
+
+WIDTH = 0.2  # a tube 0.2 m wide: outflow_rate and liquid_volume scale with it
+T_NOSE_AT_END = 2 * (L / D) * math.sqrt(D / G)  # Benjamin: the nose reaches x = 0 then
+
+
+@pytest.fixture(scope="module")
+def horizontal(md, unzipdir):
+    from conftest import Instance
+
+    inst = Instance(md, unzipdir, name="horizontal")
+    inst.initialize(**COARSE, tube_width=WIDTH)
+    record = []
+    inst.step_to(0.85 * T_NOSE_AT_END, h=0.02, record=record)
+    inst.free()
+    t = np.array([r[0] for r in record])
+    out = {k: np.array([r[1][k] for r in record]) for k in record[0][1]}
+    return t, out
+
+
+def quasi_steady(t, out):
+    """The stretch after the opening transient and before the nose feels the closed end:
+    the nose between 0.75 L and 0.25 L."""
+    x = out["front_position"]
+    sel = (x < 0.75 * L) & (x > 0.25 * L)
+    assert sel.sum() >= 10, (
+        f"no quasi-steady stretch: front_position ran from {x.max():.3f} to {x.min():.3f} m "
+        f"(tube {L} m) over {t[-1]:.2f} s"
+    )
+    return sel
+
+
+def test_froude_number_is_one_half(horizontal):
+    t, out = horizontal
+    sel = quasi_steady(t, out)
+    fr = out["froude_number"][sel]
+    assert abs(fr.mean() - 0.5) <= 0.03 * 0.5, f"mean Fr = {fr.mean():.4f}"
+    assert fr.max() <= 0.5273, "no flow can exceed Benjamin's largest Fr = 0.5273"
+
+
+def test_front_falls_at_benjamins_speed(horizontal):
+    t, out = horizontal
+    sel = quasi_steady(t, out)
+    slope = np.polyfit(t[sel], out["front_position"][sel], 1)[0]
+    c = benjamin_speed()
+    assert abs(-slope - c) <= 0.03 * c, f"nose speed {-slope:.4f} m/s, Benjamin {c:.4f} m/s"
+
+
+def test_outflow_rate_is_benjamins(horizontal):
+    t, out = horizontal
+    sel = quasi_steady(t, out)
+    q = out["outflow_rate"][sel].mean()
+    expected = benjamin_flow(width=WIDTH)
+    assert abs(q - expected) <= 0.05 * expected, f"outflow {q:.4e} m3/s, expected {expected:.4e} m3/s"
+
+
+def test_outputs_are_finite(horizontal):
+    t, out = horizontal
+    for k, v in out.items():
+        assert np.isfinite(v).all(), k
+
+
+def test_closed_valve_keeps_the_tube_full(make):
+    inst = make("closed")
+    params = dict(COARSE, particles_per_height=10, tube_width=WIDTH)
+    inst.slave.setupExperiment(startTime=0.0)
+    inst.slave.enterInitializationMode()
+    inst.set(**params, valve_opening=0.0)
+    inst.slave.exitInitializationMode()
+    out = inst.step_to(0.5, h=0.05)
+    full = L * D * WIDTH
+    assert abs(out["outflow_rate"]) <= 0.01 * benjamin_flow(width=WIDTH), out
+    assert abs(out["liquid_volume"] - full) <= 0.02 * full, out
+    assert abs(out["front_position"] - L) <= 0.02 * L, out
+
+
+def test_valve_closed_midway_stops_the_outflow(make):
+    inst = make("closing")
+    inst.initialize(**dict(COARSE, particles_per_height=10, tube_width=WIDTH))
+    before = inst.step_to(0.8, h=0.05)
+    assert before["outflow_rate"] > 0.5 * benjamin_flow(width=WIDTH), f"no outflow with the valve open: {before}"
+    inst.set(valve_opening=0.0)
+    inst.step_to(1.1, h=0.05)  # let the flow settle against the gate
+    record = []
+    inst.step_to(1.5, h=0.05, record=record)
+    q = np.array([r[1]["outflow_rate"] for r in record])
+    v = np.array([r[1]["liquid_volume"] for r in record])
+    assert np.abs(q).max() <= 0.02 * benjamin_flow(width=WIDTH), f"outflow after closing: {q}"
+    assert abs(v[-1] - v[0]) <= 0.01 * L * D * WIDTH, "liquid still leaves the tube"
+    assert v[-1] < L * D * WIDTH * 0.99, "the tube should have drained a little before the valve closed"
