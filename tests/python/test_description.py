@@ -56,7 +56,7 @@ def test_capabilities_and_experiment(md):
     assert md.modelExchange is None
     de = md.defaultExperiment
     assert float(de.startTime) == 0.0 and float(de.stopTime) > 0 and float(de.stepSize) > 0
-    assert {c for c in md.logCategories} >= {"logStatusError", "logStatusWarning", "logProgress", "logAll"}
+    assert {c.name for c in md.logCategories} >= {"logStatusError", "logStatusWarning", "logProgress", "logAll"}
 
 
 def test_model_structure(md):

@@ -126,3 +126,25 @@ def test_percent_in_messages_is_data(make):
     with pytest.raises(FMICallException):
         inst.slave.setDebugLogging(True, ["%s%n%d"])
     assert any("%s%n%d" in m for m in inst.errors())
+
+
+def test_a_hard_run_ends_in_a_status_not_a_crash(make):
+    """The paper's scheme, no shifting, the largest CFL number: the run either stays finite or a
+    step is refused (fmi2Discard or fmi2Error) with the reason logged and the last successful
+    time reported; never a crash or a NaN."""
+    import math
+
+    inst = make("hard")
+    inst.initialize(**dict(COARSE, particles_per_height=8), scheme=0, shifting=False, cfl=1.0)
+    try:
+        while inst.time < 1.0 - 1e-12:
+            inst.slave.doStep(inst.time, 0.05)
+            inst.time += 0.05
+            assert all(math.isfinite(v) for v in inst.outputs().values())
+    except FMICallException as e:
+        assert "discard" in str(e) or "error" in str(e)
+        assert inst.errors() or any(c == "logStatusDiscard" for _, c, _ in inst.messages)
+        if "discard" in str(e):
+            from fmpy.fmi2 import fmi2LastSuccessfulTime
+
+            assert inst.slave.getRealStatus(fmi2LastSuccessfulTime) == pytest.approx(inst.time)

@@ -89,7 +89,10 @@ def test_valve_closed_midway_stops_the_outflow(make):
     inst.initialize(**dict(COARSE, particles_per_height=10, tube_width=WIDTH))
     before = inst.step_to(0.8, h=0.05)
     assert before["outflow_rate"] > 0.5 * benjamin_flow(width=WIDTH), f"no outflow with the valve open: {before}"
-    inst.set(valve_opening=0.0)
+    for k in range(1, 11):  # a valve manoeuvre: closed over 0.2 s
+        inst.set(valve_opening=1.0 - k / 10)
+        inst.step_to(0.8 + 0.02 * k, h=0.02)
+    assert inst.get("valve_opening") == 0.0
     inst.step_to(1.1, h=0.05)  # let the flow settle against the gate
     record = []
     inst.step_to(1.5, h=0.05, record=record)
