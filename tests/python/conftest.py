@@ -10,7 +10,7 @@ import os
 import pathlib
 import shutil
 import tempfile
-from ctypes import byref
+from ctypes import CFUNCTYPE, c_char_p, c_int, c_void_p, cast
 
 import pytest
 from fmpy import extract, read_model_description
@@ -51,6 +51,9 @@ def unzipdir(fmu_path):
     shutil.rmtree(d, ignore_errors=True)
 
 
+_LoggerWithArgument = CFUNCTYPE(None, c_void_p, c_char_p, c_int, c_char_p, c_char_p, c_char_p)
+
+
 class Instance:
     """An FMU2Slave with its own logger that records (status, category, message)."""
 
@@ -59,6 +62,7 @@ class Instance:
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
         self.type = {v.name: v.type for v in md.modelVariables}
         self.messages = []
+        self.format_strings = []  # anything but "%s" would be a message passed as a format
         self.slave = FMU2Slave(
             guid=md.guid,
             unzipDirectory=unzipdir,
@@ -66,20 +70,24 @@ class Instance:
             instanceName=name,
         )
         self.callbacks = fmi2CallbackFunctions()
-        self._logger = fmi2CallbackLoggerTYPE(self._log)
-        self.callbacks.logger = self._logger
+        # The FMU always calls the logger as logger(env, name, status, category, "%s", text):
+        # read that one variadic argument as a sixth fixed parameter (the x86-64 and aarch64
+        # calling conventions pass it in the same register). fmpy's own logger proxy is not
+        # used: it keeps one global callback for all instances.
+        self._logger = _LoggerWithArgument(self._log)
+        self.callbacks.logger = cast(self._logger, fmi2CallbackLoggerTYPE)
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        from fmpy.logging import addLoggerProxy
-
-        addLoggerProxy(byref(self.callbacks))
         self.slave.instantiate(callbacks=self.callbacks, loggingOn=logging_on)
         self.time = 0.0
 
-    def _log(self, env, instance, status, category, message):
-        self.messages.append((status, category.decode(), message.decode()))
+    def _log(self, env, instance, status, category, fmt, text):
+        if fmt != b"%s":
+            self.format_strings.append(fmt)
+        self.messages.append((status, category.decode(), text.decode(errors="replace")))
 
     def errors(self):
+        assert not self.format_strings, f"messages passed as format strings: {self.format_strings}"
         return [m for s, c, m in self.messages if s >= 3]
 
     def set(self, **values):
