@@ -29,7 +29,10 @@ FMU = pathlib.Path(os.environ.get("PIPE_ISPH_FMU", ROOT / "target" / "fmu" / "pi
 G = 9.81
 D = 0.05
 L = 20 * D
+# the physics checks: 12 particles across d, L = 20 d (as the core's own tests)
 COARSE = {"particles_per_height": 12, "tube_length": L, "tube_height": D}
+# everything that checks behaviour rather than physics: a short tube, 8 particles across
+SMALL = {"particles_per_height": 8, "tube_length": 8 * D, "tube_height": D}
 
 
 @pytest.fixture(scope="session")

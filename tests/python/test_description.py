@@ -73,10 +73,12 @@ def test_guid_is_the_one_compiled_in(md, unzipdir):
     assert re.fullmatch(r"\{[0-9a-f]{8}(-[0-9a-f]{4}){3}-[0-9a-f]{12}\}", md.guid)
 
 
-def test_fmpy_simulate_runs_the_default_experiment(fmu_path, md):
-    """`fmpy simulate` with the default experiment (coarse resolution to stay fast)."""
+def test_fmpy_simulate_command_line(fmu_path, md):
+    """The `fmpy simulate` command line on the FMU (a short, coarse run: the whole default
+    experiment runs through fmpy's simulate_fmu in test_physics.py)."""
     out = subprocess.run(
-        [os.path.join(os.path.dirname(sys.executable), "fmpy"), "simulate", fmu_path, "--start-values", "particles_per_height", "10",
+        [os.path.join(os.path.dirname(sys.executable), "fmpy"), "simulate", fmu_path,
+         "--start-values", "particles_per_height", "8", "--stop-time", "0.1",
          "--output-file", "/dev/null"],
         capture_output=True, text=True, timeout=600,
     )

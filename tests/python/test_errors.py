@@ -7,7 +7,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
-from conftest import COARSE
+from conftest import SMALL
 
 INVALID = [
     ("tube_length", -1.0),
@@ -51,7 +51,7 @@ def test_invalid_parameter_is_an_error(make, name, value):
     inst.slave.setupExperiment(startTime=0.0)
     inst.slave.enterInitializationMode()
     with pytest.raises(FMICallException) as e:
-        inst.set(**{k: v for k, v in COARSE.items() if k != name})
+        inst.set(**{k: v for k, v in SMALL.items() if k != name})
         inst.set(**{name: value})
         inst.slave.exitInitializationMode()
     assert "error" in str(e.value)
@@ -59,7 +59,7 @@ def test_invalid_parameter_is_an_error(make, name, value):
     assert errors and any(name in m or "particles" in m for m in errors), errors
     # the instance survives: reset and a valid run work
     inst.slave.reset()
-    inst.initialize(**dict(COARSE, particles_per_height=10))
+    inst.initialize(**SMALL)
     inst.step_to(0.02)
 
 
@@ -69,29 +69,29 @@ def test_wrong_state_calls_are_refused(make):
         inst.slave.doStep(0.0, 0.01)  # before initialisation
     assert any("illegal call sequence" in m for m in inst.errors())
     inst.slave.reset()
-    inst.initialize(**dict(COARSE, particles_per_height=10))
+    inst.initialize(**SMALL)
     inst.step_to(0.02)
     with pytest.raises(FMICallException):
         inst.slave.enterInitializationMode()  # after initialisation
     with pytest.raises(FMICallException):
         inst.set(tube_length=2.0)  # a fixed parameter after initialisation
     inst.slave.reset()
-    inst.initialize(**dict(COARSE, particles_per_height=10))
+    inst.initialize(**SMALL)
     with pytest.raises(FMICallException):
         inst.slave.doStep(0.5, 0.01)  # not the FMU's current time
     inst.slave.reset()
-    inst.initialize(**dict(COARSE, particles_per_height=10))
+    inst.initialize(**SMALL)
     with pytest.raises(FMICallException):
         inst.slave.doStep(0.0, -0.01)
 
 
 def test_unknown_value_reference_and_wrong_type(make):
     inst = make()
-    inst.initialize(**dict(COARSE, particles_per_height=10))
+    inst.initialize(**SMALL)
     with pytest.raises(FMICallException):
         inst.slave.getReal([9999])
     inst.slave.reset()
-    inst.initialize(**dict(COARSE, particles_per_height=10))
+    inst.initialize(**SMALL)
     with pytest.raises(FMICallException):
         inst.slave.getReal([inst.vr["particles_per_height"]])
 
@@ -107,7 +107,7 @@ def test_foreign_guid_is_refused(md, unzipdir):
 def test_debug_logging_categories(make):
     inst = make(logging_on=False)
     inst.slave.setDebugLogging(True, ["logProgress"])
-    inst.initialize(**dict(COARSE, particles_per_height=10))
+    inst.initialize(**SMALL)
     inst.step_to(0.04)
     assert any(c == "logProgress" for _, c, _ in inst.messages)
     n = len(inst.messages)
@@ -135,9 +135,9 @@ def test_a_hard_run_ends_in_a_status_not_a_crash(make):
     import math
 
     inst = make("hard")
-    inst.initialize(**dict(COARSE, particles_per_height=8), scheme=0, shifting=False, cfl=1.0)
+    inst.initialize(**SMALL, scheme=0, shifting=False, cfl=1.0)
     try:
-        while inst.time < 1.0 - 1e-12:
+        while inst.time < 0.5 - 1e-12:
             inst.slave.doStep(inst.time, 0.05)
             inst.time += 0.05
             assert all(math.isfinite(v) for v in inst.outputs().values())

@@ -10,22 +10,29 @@ import pytest
 
 from conftest import COARSE, D, G, L, benjamin_flow, benjamin_speed
 
+SHORT = {"particles_per_height": 10, "tube_length": 10 * D, "tube_height": D}
+
 WIDTH = 0.2  # a tube 0.2 m wide: outflow_rate and liquid_volume scale with it
 T_NOSE_AT_END = 2 * (L / D) * math.sqrt(D / G)  # Benjamin: the nose reaches x = 0 then
 
 
 @pytest.fixture(scope="module")
-def horizontal(md, unzipdir):
-    from conftest import Instance
+def horizontal(fmu_path, md):
+    """The default experiment (0 to 3 s, outputs every 0.01 s) on the horizontal defaults,
+    run by fmpy's simulate_fmu, at 12 particles across d and a tube 0.2 m wide."""
+    from fmpy import simulate_fmu
 
-    inst = Instance(md, unzipdir, name="horizontal")
-    inst.initialize(**COARSE, tube_width=WIDTH)
-    record = []
-    inst.step_to(0.85 * T_NOSE_AT_END, h=0.02, record=record)
-    inst.free()
-    t = np.array([r[0] for r in record])
-    out = {k: np.array([r[1][k] for r in record]) for k in record[0][1]}
-    return t, out
+    de = md.defaultExperiment
+    result = simulate_fmu(
+        fmu_path,
+        start_values={"particles_per_height": COARSE["particles_per_height"], "tube_width": WIDTH},
+        output=["front_position", "froude_number", "outflow_rate", "liquid_volume", "cavity_depth"],
+    )
+    assert result["time"][-1] == pytest.approx(float(de.stopTime))
+    t = result["time"]
+    out = {k: result[k] for k in result.dtype.names if k != "time"}
+    keep = t <= 0.85 * T_NOSE_AT_END  # before the nose feels the closed end
+    return t[keep], {k: v[keep] for k, v in out.items()}
 
 
 def quasi_steady(t, out):
@@ -72,32 +79,33 @@ def test_outputs_are_finite(horizontal):
 
 def test_closed_valve_keeps_the_tube_full(make):
     inst = make("closed")
-    params = dict(COARSE, particles_per_height=10, tube_width=WIDTH)
     inst.slave.setupExperiment(startTime=0.0)
     inst.slave.enterInitializationMode()
-    inst.set(**params, valve_opening=0.0)
+    inst.set(**SHORT, tube_width=WIDTH, valve_opening=0.0)
     inst.slave.exitInitializationMode()
-    out = inst.step_to(0.5, h=0.05)
-    full = L * D * WIDTH
+    out = inst.step_to(0.3, h=0.05)
+    length = SHORT["tube_length"]
+    full = length * D * WIDTH
     assert abs(out["outflow_rate"]) <= 0.01 * benjamin_flow(width=WIDTH), out
     assert abs(out["liquid_volume"] - full) <= 0.02 * full, out
-    assert abs(out["front_position"] - L) <= 0.02 * L, out
+    assert abs(out["front_position"] - length) <= 0.02 * length, out
 
 
 def test_valve_closed_midway_stops_the_outflow(make):
     inst = make("closing")
-    inst.initialize(**dict(COARSE, particles_per_height=10, tube_width=WIDTH))
-    before = inst.step_to(0.8, h=0.05)
+    inst.initialize(**SHORT, tube_width=WIDTH)
+    full = SHORT["tube_length"] * D * WIDTH
+    before = inst.step_to(0.5, h=0.05)
     assert before["outflow_rate"] > 0.5 * benjamin_flow(width=WIDTH), f"no outflow with the valve open: {before}"
     for k in range(1, 11):  # a valve manoeuvre: closed over 0.2 s
         inst.set(valve_opening=1.0 - k / 10)
-        inst.step_to(0.8 + 0.02 * k, h=0.02)
+        inst.step_to(0.5 + 0.02 * k, h=0.02)
     assert inst.get("valve_opening") == 0.0
-    inst.step_to(1.1, h=0.05)  # let the flow settle against the gate
+    inst.step_to(0.9, h=0.05)  # let the flow settle against the gate
     record = []
-    inst.step_to(1.5, h=0.05, record=record)
+    inst.step_to(1.2, h=0.05, record=record)
     q = np.array([r[1]["outflow_rate"] for r in record])
     v = np.array([r[1]["liquid_volume"] for r in record])
     assert np.abs(q).max() <= 0.02 * benjamin_flow(width=WIDTH), f"outflow after closing: {q}"
-    assert abs(v[-1] - v[0]) <= 0.01 * L * D * WIDTH, "liquid still leaves the tube"
-    assert v[-1] < L * D * WIDTH * 0.99, "the tube should have drained a little before the valve closed"
+    assert abs(v[-1] - v[0]) <= 0.01 * full, "liquid still leaves the tube"
+    assert v[-1] < 0.95 * full, "the tube should have drained before the valve closed"

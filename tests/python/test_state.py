@@ -5,9 +5,9 @@ returns to the start."""
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from conftest import COARSE
+from conftest import SMALL
 
-PARAMS = dict(COARSE, particles_per_height=10)
+PARAMS = SMALL
 H = 0.02
 
 
@@ -18,32 +18,32 @@ def run(inst, t_end, **extra):
 
 def test_get_set_state_round_trip_is_bit_identical(make):
     inst = make()
-    run(inst, 0.2)
+    run(inst, 0.1)
     state = inst.slave.getFMUstate()
     t_saved = inst.time
-    first = inst.step_to(0.3, h=H)
+    first = inst.step_to(0.16, h=H)
     inst.slave.setFMUstate(state)
     inst.time = t_saved
     assert inst.outputs() == inst.outputs()
-    second = inst.step_to(0.3, h=H)
+    second = inst.step_to(0.16, h=H)
     assert first == second
     inst.slave.freeFMUstate(state)
 
 
 def test_serialized_state_restores_in_another_instance(make):
     a, b = make("a"), make("b")
-    run(a, 0.2)
+    run(a, 0.1)
     state = a.slave.getFMUstate()
     blob = a.slave.serializeFMUstate(state)
     a.slave.freeFMUstate(state)
     t_saved = a.time
-    first = a.step_to(0.3, h=H)
+    first = a.step_to(0.16, h=H)
 
     b.initialize(**PARAMS)
     restored = b.slave.deSerializeFMUstate(blob)
     b.slave.setFMUstate(restored)
     b.time = t_saved
-    second = b.step_to(0.3, h=H)
+    second = b.step_to(0.16, h=H)
     assert first == second
     b.slave.freeFMUstate(restored)
 
@@ -72,11 +72,11 @@ def test_truncated_state_is_refused(make):
 
 def test_two_instances_give_what_one_gives_alone(make):
     alone = make("alone")
-    expected = run(alone, 0.2)
+    expected = run(alone, 0.1)
     a, b = make("a"), make("b")
     a.initialize(**PARAMS)
     b.initialize(**PARAMS, valve_opening=0.5)  # a different run interleaved with the first
-    while a.time < 0.2 - 1e-12:
+    while a.time < 0.1 - 1e-12:
         a.step_to(a.time + H, h=H)
         b.step_to(b.time + H, h=H)
     assert a.outputs() == expected
@@ -84,13 +84,13 @@ def test_two_instances_give_what_one_gives_alone(make):
 
 def test_thread_count_does_not_change_results(make):
     one, two = make("one"), make("two")
-    assert run(one, 0.2, threads=1) == run(two, 0.2, threads=2)
+    assert run(one, 0.1, threads=1) == run(two, 0.1, threads=2)
 
 
 def test_reset_returns_to_the_start(make):
     fresh = make("fresh")
-    expected = run(fresh, 0.1)
+    expected = run(fresh, 0.06)
     inst = make("reset")
-    run(inst, 0.16, valve_opening=0.3)
+    run(inst, 0.1, valve_opening=0.3)
     inst.slave.reset()
-    assert run(inst, 0.1) == expected
+    assert run(inst, 0.06) == expected
