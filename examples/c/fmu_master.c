@@ -209,6 +209,9 @@ int main(int argc, char **argv) {
     free(bytes);
     f.FreeInstance(c);
     dlclose(lib);
+    /* the library pins itself (its solvers' worker threads may outlive a freed instance) */
+    void *again = dlopen(path, RTLD_NOW | RTLD_NOLOAD);
+    EXPECT(again != NULL, "the library was unloaded after dlclose");
     free(xml);
     if (failures) {
         fprintf(stderr, "fmu_master.c: %d failures\n", failures);

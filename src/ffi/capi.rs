@@ -233,6 +233,7 @@ pub unsafe extern "C" fn pipe_isph_config_last_error(config: *const PipeIsphConf
 #[no_mangle]
 pub unsafe extern "C" fn pipe_isph_new(config: *mut PipeIsphConfig) -> *mut PipeIsph {
     let mut made: *mut PipeIsph = ptr::null_mut();
+    crate::ffi::pin_library();
     let status = guarded(config, cfg_err, |c| {
         let solver = Solver::new(c.params.scene(), c.params.method.clone()).map_err(core)?;
         made = Box::into_raw(Box::new(PipeIsph { solver, tube_width: c.params.tube_width, last_error: CString::default() }));

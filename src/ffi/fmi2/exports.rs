@@ -166,6 +166,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
                 "fmuGUID {guid} does not match this binary's GUID {GUID}: the modelDescription.xml belongs to another build"
             ));
         }
+        crate::ffi::pin_library();
         let inst = Box::new(Instance::new(name, f, loggingOn != FMI2_FALSE));
         inst.progress(&format!("instantiated (GUID {GUID})"));
         Box::into_raw(inst) as fmi2Component
