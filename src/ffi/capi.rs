@@ -397,3 +397,18 @@ pub unsafe extern "C" fn pipe_isph_restore_state(sim: *mut PipeIsph, buffer: *co
         s.solver.restore_state(bytes).map_err(core)
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panic_inside_a_call_is_a_status_and_a_message() {
+        let cfg = pipe_isph_config_new();
+        let status = guarded(cfg, cfg_err, |_| panic!("boom"));
+        assert_eq!(status, PipeIsphStatus::Internal);
+        let msg = unsafe { CStr::from_ptr(pipe_isph_config_last_error(cfg)) }.to_str().unwrap().to_owned();
+        assert!(msg.contains("panic"), "{msg}");
+        unsafe { pipe_isph_config_free(cfg) };
+    }
+}

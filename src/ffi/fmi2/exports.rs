@@ -619,3 +619,33 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
         Err(discard("an fmi2String status (no asynchronous step is ever pending)"))
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ffi::fmi2::instance::MState;
+
+    fn instance() -> fmi2Component {
+        let functions = fmi2CallbackFunctions {
+            logger: None,
+            allocate_memory: None,
+            free_memory: None,
+            step_finished: None,
+            component_environment: ptr::null_mut(),
+        };
+        let guid = CString::new(GUID).unwrap();
+        let c = unsafe { fmi2Instantiate(c"t".as_ptr(), FMI2_CO_SIMULATION, guid.as_ptr(), ptr::null(), &functions, 0, 0) };
+        assert!(!c.is_null());
+        c
+    }
+
+    #[test]
+    fn a_panic_inside_a_call_is_an_error_status_and_the_error_state() {
+        let c = instance();
+        let status = guard(c, "fmi2Test", allowed::ANY_BUT_FATAL, |_| panic!("boom"));
+        assert_eq!(status, FMI2_ERROR);
+        assert_eq!(unsafe { &*(c as *mut Instance) }.state, MState::Error);
+        assert_eq!(unsafe { fmi2Reset(c) }, FMI2_OK);
+        unsafe { fmi2FreeInstance(c) };
+    }
+}
