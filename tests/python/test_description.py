@@ -73,13 +73,18 @@ def test_guid_is_the_one_compiled_in(md, unzipdir):
     assert re.fullmatch(r"\{[0-9a-f]{8}(-[0-9a-f]{4}){3}-[0-9a-f]{12}\}", md.guid)
 
 
-def test_fmpy_simulate_command_line(fmu_path, md):
-    """The `fmpy simulate` command line on the FMU (a short, coarse run: the whole default
-    experiment runs through fmpy's simulate_fmu in test_physics.py)."""
+def test_fmpy_simulate_runs_the_default_experiment(fmu_path, md):
+    """`fmpy simulate` on the FMU: the default experiment (0 to 3 s, step 0.01 s) on the default
+    tube, at a coarse 8 particles across d to stay fast."""
+    import csv
+
+    out_file = os.path.join(os.path.dirname(fmu_path), "default_experiment.csv")
     out = subprocess.run(
         [os.path.join(os.path.dirname(sys.executable), "fmpy"), "simulate", fmu_path,
-         "--start-values", "particles_per_height", "8", "--stop-time", "0.1",
-         "--output-file", "/dev/null"],
-        capture_output=True, text=True, timeout=600,
+         "--start-values", "particles_per_height", "8", "--output-file", out_file],
+        capture_output=True, text=True, timeout=900,
     )
     assert out.returncode == 0, out.stdout + out.stderr
+    with open(out_file) as f:
+        rows = list(csv.DictReader(f))
+    assert float(rows[-1]["time"]) == float(md.defaultExperiment.stopTime)

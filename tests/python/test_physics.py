@@ -17,22 +17,21 @@ T_NOSE_AT_END = 2 * (L / D) * math.sqrt(D / G)  # Benjamin: the nose reaches x =
 
 
 @pytest.fixture(scope="module")
-def horizontal(fmu_path, md):
-    """The default experiment (0 to 3 s, outputs every 0.01 s) on the horizontal defaults,
-    run by fmpy's simulate_fmu, at 12 particles across d and a tube 0.2 m wide."""
+def horizontal(fmu_path):
+    """The horizontal defaults at 12 particles across d, a tube 0.2 m wide, run by fmpy's
+    simulate_fmu with outputs every 0.01 s until 0.85 of Benjamin's time for the nose to reach
+    the closed end."""
     from fmpy import simulate_fmu
 
-    de = md.defaultExperiment
     result = simulate_fmu(
         fmu_path,
+        stop_time=0.85 * T_NOSE_AT_END,
+        output_interval=0.01,
         start_values={"particles_per_height": COARSE["particles_per_height"], "tube_width": WIDTH},
         output=["front_position", "froude_number", "outflow_rate", "liquid_volume", "cavity_depth"],
     )
-    assert result["time"][-1] == pytest.approx(float(de.stopTime))
     t = result["time"]
-    out = {k: result[k] for k in result.dtype.names if k != "time"}
-    keep = t <= 0.85 * T_NOSE_AT_END  # before the nose feels the closed end
-    return t[keep], {k: v[keep] for k, v in out.items()}
+    return t, {k: result[k] for k in result.dtype.names if k != "time"}
 
 
 def quasi_steady(t, out):
