@@ -134,6 +134,7 @@ int main(int argc, char **argv) {
     if (failures) return 1;
 
     fmi2ValueReference vr_ppd = vr_of(xml, "particles_per_height");
+    fmi2ValueReference vr_length = vr_of(xml, "tube_length");
     fmi2ValueReference vr_valve = vr_of(xml, "valve_opening");
     fmi2ValueReference out_vr[4] = {vr_of(xml, "front_position"), vr_of(xml, "froude_number"),
                                     vr_of(xml, "outflow_rate"), vr_of(xml, "liquid_volume")};
@@ -151,8 +152,10 @@ int main(int argc, char **argv) {
     if (!c) return 1;
     EXPECT(f.SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2True, 1.0) == fmi2OK, "setup");
     EXPECT(f.EnterInitializationMode(c) == fmi2OK, "enter init");
-    fmi2Integer ppd = 10;
+    fmi2Integer ppd = 8;
+    fmi2Real length = 0.4; /* a short, coarse tube: 8 tube heights, 8 particles across */
     EXPECT(f.SetInteger(c, &vr_ppd, 1, &ppd) == fmi2OK, "set particles_per_height");
+    EXPECT(f.SetReal(c, &vr_length, 1, &length) == fmi2OK, "set tube_length");
     EXPECT(f.ExitInitializationMode(c) == fmi2OK, "exit init");
 
     double t = 0.0, h = 0.02, y[4];

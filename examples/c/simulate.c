@@ -51,8 +51,8 @@ int main(void) {
     EXPECT(bad == NULL, "tube shorter than 2 d accepted");
     printf("refused as expected: %s\n", pipe_isph_config_last_error(cfg));
 
-    /* a coarse horizontal tube, L = 20 d */
-    EXPECT(pipe_isph_config_set(cfg, "tube_length", 1.0) == PIPE_ISPH_STATUS_OK, "%s", pipe_isph_config_last_error(cfg));
+    /* a coarse, short horizontal tube, L = 10 d */
+    EXPECT(pipe_isph_config_set(cfg, "tube_length", 0.5) == PIPE_ISPH_STATUS_OK, "%s", pipe_isph_config_last_error(cfg));
     EXPECT(pipe_isph_config_set(cfg, "tube_height", 0.05) == PIPE_ISPH_STATUS_OK, "%s", pipe_isph_config_last_error(cfg));
     EXPECT(pipe_isph_config_set(cfg, "particles_per_height", 10) == PIPE_ISPH_STATUS_OK, "%s", pipe_isph_config_last_error(cfg));
     EXPECT(pipe_isph_config_set(cfg, "tube_width", 0.1) == PIPE_ISPH_STATUS_OK, "%s", pipe_isph_config_last_error(cfg));

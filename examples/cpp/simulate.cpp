@@ -77,18 +77,20 @@ int main() {
         } catch (const Failure &e) {
             std::printf("refused as expected: %s\n", e.what());
         }
-        cfg.set("particles_per_height", 10).set("tube_length", 1.0).set("tube_height", 0.05);
+        cfg.set("particles_per_height", 8).set("tube_length", 0.4).set("tube_height", 0.05);
 
         // two simulations at once are independent: interleaved they give what one gives alone
         Simulation a(cfg), b(cfg);
+        b.set_valve_opening(0.5);  // a different run, interleaved with the first
         for (int k = 1; k <= 3; k++) {
             a.advance_to(0.05 * k);
             b.advance_to(0.05 * k);
         }
-        Simulation alone(cfg);
-        alone.advance_to(0.15);
+        Simulation alone(cfg);  // the same communication points, on its own
+        for (int k = 1; k <= 3; k++) alone.advance_to(0.05 * k);
         PipeIsphOutputs oa = a.outputs(), ob = b.outputs(), o1 = alone.outputs();
-        if (oa.front_position != o1.front_position || ob.outflow_rate != o1.outflow_rate || oa.steps != o1.steps) {
+        (void)ob;
+        if (oa.front_position != o1.front_position || oa.outflow_rate != o1.outflow_rate || oa.steps != o1.steps) {
             std::fprintf(stderr, "instances are not independent\n");
             failures++;
         }
