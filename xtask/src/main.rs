@@ -12,6 +12,7 @@ mod zip;
 use pipe_isph::ffi::fmi2::variables::{self as vars, Causality};
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
+use std::time::{Duration, Instant};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
@@ -257,36 +258,42 @@ fn pytest() -> Res {
 /// cargo xtask test: every step runs (a failure does not hide the later results); the exit
 /// code is nonzero if any failed.
 fn test() -> ExitCode {
-    let mut results: Vec<(&str, Res)> = Vec::new();
-    results.push(("cargo test --release --workspace", run(Command::new(cargo()).args(["test", "--release", "--workspace"]))));
-    let packed = fmu();
-    let have_fmu = packed.is_ok();
-    results.push(("cargo xtask fmu", packed));
-    let venv = ensure_venv();
-    let have_venv = venv.is_ok();
-    results.push(("python venv (tests/python/requirements.txt)", venv));
+    let started = Instant::now();
+    let mut results: Vec<(&str, Res, Duration)> = Vec::new();
+    let step = |name: &'static str, f: &mut dyn FnMut() -> Res, results: &mut Vec<(&str, Res, Duration)>| {
+        let t = Instant::now();
+        let r = f();
+        let ok = r.is_ok();
+        results.push((name, r, t.elapsed()));
+        ok
+    };
+    step(
+        "cargo test --release --workspace",
+        &mut || run(Command::new(cargo()).args(["test", "--release", "--workspace"])),
+        &mut results,
+    );
+    let have_fmu = step("cargo xtask fmu", &mut fmu, &mut results);
+    let have_venv = step("python venv (tests/python/requirements.txt)", &mut ensure_venv, &mut results);
     if have_venv {
-        results.push(("fmi2 prototypes vs fmi2Functions.h", prototype_check()));
+        step("fmi2 prototypes vs fmi2Functions.h", &mut prototype_check, &mut results);
     }
     if have_fmu && have_venv {
-        results.push(("fmpy validate", validate()));
-        results.push(("fmutool -check", fmutool_check()));
-        match unzip() {
-            Ok(dir) => {
-                results.push(("C and C++ examples", examples(&dir)));
-                results.push(("pytest tests/python", pytest()));
-            }
-            Err(e) => results.push(("unzip the FMU", Err(e))),
+        step("fmpy validate", &mut validate, &mut results);
+        step("fmutool -check", &mut fmutool_check, &mut results);
+        let mut dir = PathBuf::new();
+        if step("unzip the FMU", &mut || unzip().map(|d| dir = d), &mut results) {
+            step("C and C++ examples", &mut || examples(&dir), &mut results);
+            step("pytest tests/python", &mut pytest, &mut results);
         }
     }
-    println!("\nxtask: summary");
+    println!("\nxtask: summary ({:.0} s)", started.elapsed().as_secs_f64());
     let mut failed = 0;
-    for (name, r) in &results {
+    for (name, r, took) in &results {
         match r {
-            Ok(()) => println!("  PASS  {name}"),
+            Ok(()) => println!("  PASS  {name} ({:.0} s)", took.as_secs_f64()),
             Err(e) => {
                 failed += 1;
-                println!("  FAIL  {name}: {e}");
+                println!("  FAIL  {name} ({:.0} s): {e}", took.as_secs_f64());
             }
         }
     }
