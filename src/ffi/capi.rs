@@ -233,6 +233,7 @@ pub unsafe extern "C" fn pipe_isph_config_last_error(config: *const PipeIsphConf
 #[no_mangle]
 pub unsafe extern "C" fn pipe_isph_new(config: *mut PipeIsphConfig) -> *mut PipeIsph {
     let mut made: *mut PipeIsph = ptr::null_mut();
+    crate::ffi::pin_library();
     let status = guarded(config, cfg_err, |c| {
         let solver = Solver::new(c.params.scene(), c.params.method.clone()).map_err(core)?;
         made = Box::into_raw(Box::new(PipeIsph { solver, tube_width: c.params.tube_width, last_error: CString::default() }));
@@ -395,4 +396,19 @@ pub unsafe extern "C" fn pipe_isph_restore_state(sim: *mut PipeIsph, buffer: *co
         let bytes = std::slice::from_raw_parts(buffer, size);
         s.solver.restore_state(bytes).map_err(core)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panic_inside_a_call_is_a_status_and_a_message() {
+        let cfg = pipe_isph_config_new();
+        let status = guarded(cfg, cfg_err, |_| panic!("boom"));
+        assert_eq!(status, PipeIsphStatus::Internal);
+        let msg = unsafe { CStr::from_ptr(pipe_isph_config_last_error(cfg)) }.to_str().unwrap().to_owned();
+        assert!(msg.contains("panic"), "{msg}");
+        unsafe { pipe_isph_config_free(cfg) };
+    }
 }
