@@ -7,8 +7,6 @@
 //!   the fmi2 prototype check against the standard's header, the C and C++ examples (one of
 //!   them a C master driving the unzipped FMU through dlopen), and the pytest suite.
 
-mod zip;
-
 use pipe_isph::ffi::fmi2::variables::{self as vars, Causality};
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -113,15 +111,32 @@ fn fmu() -> Res {
     write(&root().join("fmu/modelDescription.xml"), &description)?;
     let so = root().join("target/release/libpipe_isph.so");
     let binary = std::fs::read(&so).map_err(|e| format!("{}: {e}", so.display()))?;
-    let entries = vec![
-        zip::Entry { name: "modelDescription.xml".into(), data: description.into_bytes(), executable: false },
-        zip::Entry { name: "binaries/linux64/pipe_isph.so".into(), data: binary, executable: true },
-        zip::Entry { name: "documentation/index.html".into(), data: documentation_html().into_bytes(), executable: false },
+    let entries: [(&str, Vec<u8>, u32); 3] = [
+        ("modelDescription.xml", description.into_bytes(), 0o644),
+        ("binaries/linux64/pipe_isph.so", binary, 0o755),
+        ("documentation/index.html", documentation_html().into_bytes(), 0o644),
     ];
     let out = fmu_path();
     std::fs::create_dir_all(out.parent().unwrap()).map_err(|e| e.to_string())?;
-    std::fs::write(&out, zip::write(&entries)).map_err(|e| format!("{}: {e}", out.display()))?;
+    pack(&out, &entries).map_err(|e| format!("{}: {e}", out.display()))?;
     println!("xtask: wrote {}", out.display());
+    Ok(())
+}
+
+/// Write the FMU archive: forward-slash names, regular files only, a fixed date so the archive
+/// is reproducible.
+fn pack(out: &Path, entries: &[(&str, Vec<u8>, u32)]) -> Result<(), Box<dyn std::error::Error>> {
+    use std::io::Write;
+    let mut zip = zip::ZipWriter::new(std::fs::File::create(out)?);
+    for (name, data, mode) in entries {
+        let options = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .last_modified_time(zip::DateTime::default())
+            .unix_permissions(*mode);
+        zip.start_file(*name, options)?;
+        zip.write_all(data)?;
+    }
+    zip.finish()?;
     Ok(())
 }
 
