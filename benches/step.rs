@@ -166,9 +166,38 @@ fn dbg(args: &[String]) {
     println!("fs {} : {:?}", fsn.len(), &fsn[..fsn.len().min(60)]);
 }
 
+fn snap(args: &[String]) {
+    let ppd: u32 = args.first().and_then(|s| s.parse().ok()).unwrap_or(10);
+    let ld: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(20.0);
+    let t: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1.0);
+    let x0: f64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(ld - 4.0);
+    let d = 0.05;
+    let shifting = std::env::var("NOSHIFT").is_err();
+    let mut s = Solver::new(pipe(ppd, ld, 0.0), Method { shifting, ..Default::default() }).unwrap();
+    if let Err(e) = s.advance_to(t) { println!("ERR {e}"); }
+    let p = s.particles();
+    let (nx, ny) = (100usize, 24usize);
+    let w = 5.0 * d / nx as f64;
+    let hgt = 1.4 * d / ny as f64;
+    let mut g = vec![vec![' '; nx]; ny];
+    for i in 0..p.x.len() {
+        let cx = ((p.x[i] - x0 * d) / w).floor();
+        let cy = ((p.y[i] + 0.3 * d) / hgt).floor();
+        if cx >= 0.0 && (cx as usize) < nx && cy >= 0.0 && (cy as usize) < ny {
+            g[cy as usize][cx as usize] = if p.free_surface[i] != 0 { 'o' } else { '#' };
+        }
+    }
+    println!("t {} x from {} d, outlet at {} d, top wall at row {}", s.time(), x0, ld, (1.3 * d / hgt) as usize);
+    for row in g.iter().rev() { println!("|{}|", row.iter().collect::<String>()); }
+    let o = s.outputs();
+    println!("{:?}", o);
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).filter(|a| a != "--bench").collect();
-    if args.first().map(|s| s == "dbg").unwrap_or(false) {
+    if args.first().map(|s| s == "snap").unwrap_or(false) {
+        snap(&args[1..]);
+    } else if args.first().map(|s| s == "dbg").unwrap_or(false) {
         dbg(&args[1..]);
     } else if args.first().map(|s| s == "tank").unwrap_or(false) {
         tank(&args[1..]);

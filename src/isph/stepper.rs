@@ -221,6 +221,10 @@ impl Stepper {
             self.dval[..nf].par_iter_mut().enumerate().with_min_len(256).for_each(|(i, dv)| {
                 *dv = if fs[i] == 0 || !split {
                     0.0
+                } else if std::env::var("PISPH_NOHALF").is_ok() {
+                    - p_h(fl.x[i], fl.y[i])
+                } else if false {
+                    0.0
                 } else {
                     let l = (gcx[i] * gcx[i] + gcy[i] * gcy[i]).sqrt();
                     let gn = if l > 0.0 { -(g[0] * gcx[i] + g[1] * gcy[i]) / l } else { 0.0 };
@@ -347,6 +351,8 @@ impl Stepper {
             let (cells, ap, au, av, minv) = (&self.cells, &self.ap, &self.au, &self.av, &self.minv);
             let c = dt / rho;
             let dbg_nocorr = std::env::var("PISPH_NOCORR").is_ok();
+            let dbg_fsnocorr = std::env::var("PISPH_FSNOCORR").is_ok();
+            let fsf = &self.fs;
             self.nx[..nf]
                 .par_iter_mut()
                 .zip(self.ny[..nf].par_iter_mut())
@@ -355,7 +361,7 @@ impl Stepper {
                 .with_min_len(256)
                 .for_each(|(i, ((x, y), (u, v)))| {
                     let gs = op::gradient_sum(cells.of(i), vol, ap[i], |j| ap[j]);
-                    let gp = if dbg_nocorr { gs } else { op::apply(&minv[i], gs) };
+                    let gp = if dbg_nocorr || (dbg_fsnocorr && fsf[i] != 0) { gs } else { op::apply(&minv[i], gs) };
                     *u = au[i] - c * gp[0];
                     *v = av[i] - c * gp[1];
                     *x = fl.x[i] + *u * dt;

@@ -1,0 +1,26 @@
+//! Test 2 of issue 2: a closed hydrostatic tank stays at rest.
+
+use pipe_isph::{Method, SceneConfig, Solver, TankConfig};
+
+#[test]
+fn hydrostatic_tank_after_two_seconds() {
+    let (w, h, rho, g) = (0.2, 0.1, 1000.0, 9.81);
+    let cfg = TankConfig { width: w, depth: h, particles_per_depth: 16, density: rho, gravity: g };
+    let mut s = Solver::new(SceneConfig::Tank(cfg), Method::default()).unwrap();
+    s.advance_to(2.0).unwrap();
+    assert_eq!(s.time(), 2.0);
+    let p = s.particles();
+    let dx = s.spacing();
+    let umax = p.u.iter().zip(p.v).map(|(u, v)| u.hypot(*v)).fold(0.0, f64::max);
+    let mut worst: f64 = 0.0;
+    for i in 0..p.x.len() {
+        // away from the surface: more than three smoothing lengths below it
+        if p.y[i] < h - 4.5 * dx {
+            worst = worst.max((p.p[i] - rho * g * (h - p.y[i])).abs() / (rho * g * h));
+        }
+        assert!(p.x[i] >= 0.0 && p.x[i] <= w && p.y[i] >= 0.0, "particle {i} outside the box at ({}, {})", p.x[i], p.y[i]);
+    }
+    println!("tank: max |p − ρg(H − y)|/ρgH = {worst:.2e}, max |u|/√(gH) = {:.2e}", umax / (g * h).sqrt());
+    assert!(worst < 0.01, "pressure off hydrostatic by {worst}");
+    assert!(umax < 0.005 * (g * h).sqrt(), "largest speed {umax} m/s");
+}
