@@ -1,0 +1,64 @@
+//! Determinism: a restored state stepped again gives bit-identical outputs, and the thread
+//! count does not change a single bit.
+
+use pipe_isph::{Error, Method, PipeConfig, SceneConfig, Solver};
+
+fn scene() -> SceneConfig {
+    SceneConfig::Pipe(PipeConfig { length: 0.4, height: 0.05, particles_per_height: 8, ..Default::default() })
+}
+
+fn run(threads: usize, steps: usize) -> Solver {
+    let mut s = Solver::new(scene(), Method { threads, ..Default::default() }).unwrap();
+    for _ in 0..steps {
+        s.step().unwrap();
+    }
+    s
+}
+
+fn same(a: &Solver, b: &Solver) {
+    assert_eq!(a.outputs(), b.outputs());
+    let (pa, pb) = (a.particles(), b.particles());
+    for (x, y) in [(pa.x, pb.x), (pa.y, pb.y), (pa.u, pb.u), (pa.v, pb.v), (pa.p, pb.p)] {
+        assert_eq!(x.len(), y.len());
+        assert!(x.iter().zip(y).all(|(a, b)| a.to_bits() == b.to_bits()));
+    }
+}
+
+#[test]
+fn thread_count_does_not_change_a_bit() {
+    same(&run(1, 120), &run(2, 120));
+}
+
+#[test]
+fn restored_state_continues_bit_identically() {
+    let mut a = run(0, 60);
+    let saved = a.save_state();
+    for _ in 0..60 {
+        a.step().unwrap();
+    }
+    let mut b = Solver::new(scene(), Method::default()).unwrap();
+    b.restore_state(&saved).unwrap();
+    for _ in 0..60 {
+        b.step().unwrap();
+    }
+    same(&a, &b);
+    // a foreign or truncated byte string is refused
+    assert!(matches!(b.restore_state(b"hello world, not a state"), Err(Error::BadState(_))));
+    assert!(matches!(b.restore_state(&saved[..saved.len() / 2]), Err(Error::BadState(_))));
+    let mut longer = saved.clone();
+    longer.push(0);
+    assert!(matches!(b.restore_state(&longer), Err(Error::BadState(_))));
+}
+
+#[test]
+fn advance_to_lands_exactly_and_outputs_are_finite() {
+    let mut s = Solver::new(scene(), Method::default()).unwrap();
+    s.advance_to(0.0123).unwrap();
+    assert_eq!(s.time(), 0.0123);
+    let o = s.outputs();
+    for v in [o.outflow_rate, o.front_position, o.front_speed, o.froude_number, o.cavity_depth, o.liquid_volume, o.closed_end_pressure] {
+        assert!(v.is_finite());
+    }
+    assert!(s.step_limited(-1.0).is_err());
+    assert!(s.advance_to(f64::NAN).is_err());
+}
