@@ -26,6 +26,7 @@ fn run(args: &[String]) {
     let (d, g): (f64, f64) = (0.05, 9.81);
     let tau = (d / g).sqrt();
     let mut s = Solver::new(scene, method).expect("config");
+    if std::env::var("CG").is_ok() { s.set_ppe_solver(pipe_isph::solver::PpeSolver::JacobiCg); }
     println!("particles {} dx {:.5}", s.particles().x.len(), s.spacing());
     let wall = Instant::now();
     let t_max = 4.0 * ld * tau;
@@ -52,7 +53,8 @@ fn run(args: &[String]) {
                 o.froude_number_depth, o.outflow_rate / (0.25 * (g * d * d * d).sqrt()), o.closed_end_pressure,
                 dg.last_iterations, dg.wall_corrections, wall.elapsed().as_secs_f64()
             );
-            next_print += 2.0 * tau;
+            next_print += if std::env::var("EVERY").is_ok() { 0.0 } else { 2.0 * tau };
+            if std::env::var("EVERY").is_ok() { let t = s.diagnostics().timings; println!("   nb {:.1} asm {:.1} solve {:.1} upd {:.1} ms", t.neighbours*1e3, t.assembly*1e3, t.solve*1e3, t.update*1e3); }
         }
         if s.observer().and_then(|o| o.nose_arrival_time()).is_some() || o.time > t_max {
             break;

@@ -7,6 +7,7 @@
 use crate::config::{Method, SceneConfig};
 use crate::error::{Error, Result};
 use crate::isph::stepper::{Fluid, Params, Stepper, Timings};
+pub use crate::isph::PpeSolver;
 use crate::observe::Observer;
 use crate::outputs::Outputs;
 use crate::scene::{self, Geometry, Lattice};
@@ -43,6 +44,8 @@ struct State {
     wall_corrections: u64,
     removed: u64,
     last_iterations: u64,
+    #[serde(default)]
+    ppe_solver: PpeSolver,
 }
 
 /// Run statistics beyond `Outputs`.
@@ -97,6 +100,7 @@ impl Solver {
                 wall_corrections: 0,
                 removed: 0,
                 last_iterations: 0,
+                ppe_solver: PpeSolver::default(),
             },
             geometry,
             stepper: Stepper::default(),
@@ -134,6 +138,11 @@ impl Solver {
         self.st.observer.as_ref()
     }
 
+    /// Choose the pressure solver (default: the faster one as measured, docs/performance.md).
+    pub fn set_ppe_solver(&mut self, s: PpeSolver) {
+        self.st.ppe_solver = s;
+    }
+
     pub fn diagnostics(&self) -> Diagnostics {
         Diagnostics {
             wall_corrections: self.st.wall_corrections,
@@ -157,6 +166,7 @@ impl Solver {
             scheme: self.st.method.scheme,
             shifting: self.st.method.shifting,
             tolerance: self.st.method.solver_tolerance,
+            ppe_solver: self.st.ppe_solver,
             runaway_speed: 20.0 * (gmag * scene::speed_scale_length(scene)).sqrt(),
         }
     }

@@ -13,3 +13,13 @@ pub const SHIFT_A: f64 = 2.0;
 
 /// Largest shift per step, as a fraction of dx (a safety limiter; rarely active).
 pub const SHIFT_MAX: f64 = 0.2;
+
+/// How the pressure Poisson system is solved (see docs/performance.md for the measurement).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum PpeSolver {
+    /// Jacobi-preconditioned CG, warm-started from the last pressure, parallel.
+    JacobiCg,
+    /// faer sparse LLᵀ with AMD ordering, sequential; its residual is checked.
+    #[default]
+    Cholesky,
+}

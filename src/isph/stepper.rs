@@ -1,7 +1,8 @@
 //! predictor → PPE → corrector → move → shift, for fluid particles 0..n and wall ghosts
 //! regenerated every step. Every parallel loop writes only its own particle's result.
 
-use super::ppe::{Ppe, SolveStats};
+use super::ppe::{Direct, Ppe, SolveStats};
+use super::PpeSolver;
 use super::{FREE_SURFACE_DIV_R, SHIFT_A, SHIFT_MAX};
 use crate::config::Scheme;
 use crate::error::{Error, Result};
@@ -37,6 +38,7 @@ pub struct Params {
     pub scheme: Scheme,
     pub shifting: bool,
     pub tolerance: f64,
+    pub ppe_solver: PpeSolver,
     /// Speed above which the run is declared diverged [m/s].
     pub runaway_speed: f64,
 }
@@ -88,6 +90,7 @@ pub struct Stepper {
     unknown: Vec<u32>,
     row_of: Vec<u32>,
     ppe: Ppe,
+    direct: Direct,
     nx: Vec<f64>,
     ny: Vec<f64>,
     nu: Vec<f64>,
@@ -322,8 +325,19 @@ impl Stepper {
         let t2 = Instant::now();
 
         // --- solve ----------------------------------------------------------------------------
-        let max_iter = 20_000usize.max(4 * (nu as f64).sqrt() as usize);
-        let stats: SolveStats = self.ppe.solve_cg(prm.tolerance, max_iter);
+        let stats: SolveStats = match prm.ppe_solver {
+            PpeSolver::JacobiCg => {
+                let max_iter = 20_000usize.max(4 * (nu as f64).sqrt() as usize);
+                self.ppe.solve_cg(prm.tolerance, max_iter)
+            }
+            PpeSolver::Cholesky => match self.direct.solve(&mut self.ppe) {
+                Ok(()) => {
+                    let rr = self.ppe.relative_residual();
+                    SolveStats { iterations: 1, relative_residual: rr, converged: rr <= prm.tolerance }
+                }
+                Err(_) => SolveStats { iterations: 0, relative_residual: f64::INFINITY, converged: false },
+            },
+        };
         if !stats.converged {
             return Err(Error::SolverFailed { step, time, iterations: stats.iterations, relative_residual: stats.relative_residual });
         }
