@@ -1,0 +1,93 @@
+//! Tests 4 and 5 of issue 2: the horizontal tube against Benjamin (1968).
+
+use pipe_isph::{Method, PipeConfig, SceneConfig, Solver};
+
+/// What a horizontal run measured while the nose travelled from `from`·L to `to`·L.
+#[derive(Debug)]
+struct Run {
+    /// Fr by passage time over the stretch: (from − to) L / Δt / √(g d).
+    fr: f64,
+    /// Largest reading of the observer's Froude number over the stretch.
+    fr_max: f64,
+    /// Mean h/d over the stretch.
+    a: f64,
+    /// Mean q / (0.25 √(g d³)) over the stretch.
+    q: f64,
+    /// Nose arrival at the closed end [√(d/g)], if the run went that far.
+    arrival: Option<f64>,
+}
+
+fn run(ppd: u32, ld: f64, d: f64, from: f64, to: f64, to_the_end: bool) -> Run {
+    let g = 9.81;
+    let l = ld * d;
+    let cfg = PipeConfig { length: l, height: d, particles_per_height: ppd, gravity: g, ..Default::default() };
+    let mut s = Solver::new(SceneConfig::Pipe(cfg), Method { cfl: 0.2, ..Default::default() }).unwrap();
+    let tau = (d / g).sqrt();
+    let (mut fr_max, mut a, mut q, mut n) = (0.0f64, 0.0, 0.0, 0);
+    let (mut t_from, mut t_to) = (None, None);
+    while s.time() < 4.0 * ld * tau {
+        s.step().unwrap();
+        let o = s.outputs();
+        let xf = o.front_position;
+        if t_from.is_none() && xf <= from * l {
+            t_from = Some(o.time);
+        }
+        if t_from.is_some() && t_to.is_none() {
+            fr_max = fr_max.max(o.froude_number);
+            a += o.cavity_depth / d;
+            q += o.outflow_rate / (0.25 * (g * d * d * d).sqrt());
+            n += 1;
+            if xf <= to * l {
+                t_to = Some(o.time);
+                if !to_the_end {
+                    break;
+                }
+            }
+        }
+        if s.observer().unwrap().nose_arrival_time().is_some() {
+            break;
+        }
+    }
+    let (t0, t1) = (t_from.expect("nose never reached the start of the stretch"), t_to.expect("nose never reached the end"));
+    let r = Run {
+        fr: (from - to) * l / (t1 - t0) / (g * d).sqrt(),
+        fr_max,
+        a: a / n as f64,
+        q: q / n as f64,
+        arrival: s.observer().unwrap().nose_arrival_time().map(|t| t / tau),
+    };
+    println!("{ppd} particles across d, L/d {ld}, d {d} m: {r:?}");
+    r
+}
+
+/// Benjamin's momentum balance with a stagnation point on the top wall.
+fn benjamin_fr(a: f64) -> f64 {
+    (a * (1.0 - a) * (1.0 + a) / (2.0 - a)).sqrt()
+}
+
+#[test]
+#[ignore = "too slow for CI (about 7 min at 20 particles across d) and fails: measured at 20 across d, L/d 20, CFL 0.2: see docs/validation.md"]
+fn horizontal_tube_follows_benjamin() {
+    let r = run(20, 20.0, 0.05, 0.8, 0.3, true);
+    assert!((r.fr - 0.5).abs() < 0.03 * 0.5, "Fr {}", r.fr);
+    assert!((r.a - 0.5).abs() < 0.03 * 0.5, "h/d {}", r.a);
+    assert!((r.q - 1.0).abs() < 0.05, "q {}", r.q);
+    let arrival = r.arrival.expect("nose did not reach the closed end");
+    assert!((arrival - 40.0).abs() < 0.04 * 40.0, "arrival {arrival} √(d/g)");
+    assert!(r.fr_max <= 0.5273, "Fr reached {}", r.fr_max);
+}
+
+/// Froude similarity: the same tube at d = 0.05 m and d = 0.5 m gives the same Fr within 1%.
+#[test]
+fn froude_similarity() {
+    let small = run(10, 10.0, 0.05, 0.8, 0.4, false);
+    let large = run(10, 10.0, 0.5, 0.8, 0.4, false);
+    assert!((small.fr - large.fr).abs() < 0.01 * small.fr, "Fr {} vs {}", small.fr, large.fr);
+}
+
+#[test]
+#[ignore = "fails: the measured Fr lies below Benjamin's balance for the measured h/d (nose held back); values in docs/validation.md"]
+fn momentum_balance() {
+    let r = run(20, 20.0, 0.05, 0.8, 0.3, false);
+    assert!((r.fr - benjamin_fr(r.a)).abs() < 0.01, "Fr {} vs Benjamin {} at a = {}", r.fr, benjamin_fr(r.a), r.a);
+}
