@@ -78,34 +78,45 @@ fn run(args: &[String]) {
 }
 
 fn bench() {
-    println!("| particles | threads | steps | ms/step | neighbours | assembly | solve | update | CG it | us/particle-step |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    use pipe_isph::solver::PpeSolver;
+    println!("| particles | solver | threads | steps | ms/step | neighbours | assembly | solve | update | CG it | us/particle-step |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for (ppd, ld) in [(20u32, 22.0), (40, 22.0), (80, 22.0)] {
-        for threads in [1usize, 2] {
-            let method = Method { threads, ..Default::default() };
-            let mut s = Solver::new(pipe(ppd, ld, 0.0), method).unwrap();
-            let n = s.particles().x.len();
-            for _ in 0..5 {
-                s.step().unwrap();
+        for solver in [PpeSolver::Cholesky, PpeSolver::JacobiCg] {
+            for threads in [1usize, 2] {
+                let method = Method { threads, cfl: 0.2, ..Default::default() };
+                let mut s = Solver::new(pipe(ppd, ld, 0.0), method).unwrap();
+                s.set_ppe_solver(solver);
+                let n = s.particles().x.len();
+                // past the start-up transient: the first steps after the opening
+                let warm = 5;
+                for _ in 0..warm {
+                    s.step().unwrap();
+                }
+                let steps = match (ppd, solver) {
+                    (80, PpeSolver::JacobiCg) => 3,
+                    (80, _) => 5,
+                    (40, _) => 10,
+                    _ => 30,
+                };
+                let (mut tn, mut ta, mut ts, mut tu, mut it) = (0.0, 0.0, 0.0, 0.0, 0);
+                let w = Instant::now();
+                for _ in 0..steps {
+                    s.step().unwrap();
+                    let t = s.diagnostics().timings;
+                    tn += t.neighbours;
+                    ta += t.assembly;
+                    ts += t.solve;
+                    tu += t.update;
+                    it += t.iterations;
+                }
+                let total = w.elapsed().as_secs_f64() / steps as f64;
+                let k = 1e3 / steps as f64;
+                println!(
+                    "| {n} | {solver:?} | {threads} | {steps} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} | {:.2} |",
+                    total * 1e3, tn * k, ta * k, ts * k, tu * k, it / steps, total * 1e6 / n as f64
+                );
             }
-            let steps = if ppd >= 80 { 10 } else { 30 };
-            let (mut tn, mut ta, mut ts, mut tu, mut it) = (0.0, 0.0, 0.0, 0.0, 0);
-            let w = Instant::now();
-            for _ in 0..steps {
-                s.step().unwrap();
-                let t = s.diagnostics().timings;
-                tn += t.neighbours;
-                ta += t.assembly;
-                ts += t.solve;
-                tu += t.update;
-                it += t.iterations;
-            }
-            let total = w.elapsed().as_secs_f64() / steps as f64;
-            let k = 1e3 / steps as f64;
-            println!(
-                "| {n} | {threads} | {steps} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} | {:.3} |",
-                total * 1e3, tn * k, ta * k, ts * k, tu * k, it / steps, total * 1e6 / n as f64
-            );
         }
     }
 }
@@ -192,7 +203,8 @@ fn snap(args: &[String]) {
     println!("t {} x from {} d, outlet at {} d, top wall at row {}", s.time(), x0, ld, (1.3 * d / hgt) as usize);
     for row in g.iter().rev() { println!("|{}|", row.iter().collect::<String>()); }
     let o = s.outputs();
-    println!("{:?}", o);
+    let loose = (0..p.x.len()).filter(|&i| p.x[i] > (ld - 3.0) * d && p.x[i] < (ld - 0.5) * d && p.y[i] > 0.65 * d).count();
+    println!("LOOSE {loose} {:?}", o);
 }
 
 fn main() {

@@ -10,7 +10,7 @@ use crate::scene::Geometry;
 use crate::sph::kernel::Wendland;
 use crate::sph::neighbours::{CellList, SearchError};
 use crate::sph::operators as op;
-use crate::sph::par::{self, SharedMut};
+use crate::sph::par::SharedMut;
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -112,8 +112,7 @@ fn grow<T: Clone + Default>(v: &mut Vec<T>, n: usize) {
 }
 
 impl Stepper {
-    /// The free-surface flags and the t = 0⁺ state only need the neighbour lists; `step` does
-    /// everything. On error the fluid is left as it was before the step.
+    /// One projection step of length dt. On error the fluid is left as it was before the step.
     pub fn step(&mut self, fl: &mut Fluid, geo: &Geometry, prm: &Params, dt: f64, step: u64, time: f64) -> Result<StepReport> {
         let t0 = Instant::now();
         let nf = fl.x.len();
@@ -224,10 +223,6 @@ impl Stepper {
             self.dval[..nf].par_iter_mut().enumerate().with_min_len(256).for_each(|(i, dv)| {
                 *dv = if fs[i] == 0 || !split {
                     0.0
-                } else if std::env::var("PISPH_NOHALF").is_ok() {
-                    - p_h(fl.x[i], fl.y[i])
-                } else if false {
-                    0.0
                 } else {
                     let l = (gcx[i] * gcx[i] + gcy[i] * gcy[i]).sqrt();
                     let gn = if l > 0.0 { -(g[0] * gcx[i] + g[1] * gcy[i]) / l } else { 0.0 };
@@ -256,7 +251,7 @@ impl Stepper {
         grow(&mut self.div, nf);
         {
             let (cells, au, av, minv, fs) = (&self.cells, &self.au, &self.av, &self.minv, &self.fs);
-            let corrected = prm.scheme == Scheme::Corrected && std::env::var("PISPH_PLAINDIV").is_err();
+            let corrected = prm.scheme == Scheme::Corrected;
             self.div[..nf].par_iter_mut().enumerate().with_min_len(256).for_each(|(i, d)| {
                 *d = if fs[i] != 0 {
                     0.0
@@ -364,9 +359,6 @@ impl Stepper {
         {
             let (cells, ap, au, av, minv) = (&self.cells, &self.ap, &self.au, &self.av, &self.minv);
             let c = dt / rho;
-            let dbg_nocorr = std::env::var("PISPH_NOCORR").is_ok();
-            let dbg_fsnocorr = std::env::var("PISPH_FSNOCORR").is_ok();
-            let fsf = &self.fs;
             self.nx[..nf]
                 .par_iter_mut()
                 .zip(self.ny[..nf].par_iter_mut())
@@ -375,7 +367,7 @@ impl Stepper {
                 .with_min_len(256)
                 .for_each(|(i, ((x, y), (u, v)))| {
                     let gs = op::gradient_sum(cells.of(i), vol, ap[i], |j| ap[j]);
-                    let gp = if dbg_nocorr || (dbg_fsnocorr && fsf[i] != 0) { gs } else { op::apply(&minv[i], gs) };
+                    let gp = op::apply(&minv[i], gs);
                     *u = au[i] - c * gp[0];
                     *v = av[i] - c * gp[1];
                     *x = fl.x[i] + *u * dt;
@@ -527,7 +519,6 @@ impl Stepper {
             unknowns: nu,
             nnz: self.ppe.nnz(),
         };
-        let _ = par::CHUNK;
         Ok(StepReport {
             wall_corrections,
             removed,
