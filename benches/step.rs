@@ -26,6 +26,7 @@ fn run(args: &[String]) {
     let (d, g): (f64, f64) = (0.05, 9.81);
     let tau = (d / g).sqrt();
     let mut s = Solver::new(scene, method).expect("config");
+    if std::env::var("CG").is_ok() { s.set_ppe_solver(pipe_isph::solver::PpeSolver::JacobiCg); }
     println!("particles {} dx {:.5}", s.particles().x.len(), s.spacing());
     let wall = Instant::now();
     let t_max = 4.0 * ld * tau;
@@ -52,7 +53,8 @@ fn run(args: &[String]) {
                 o.froude_number_depth, o.outflow_rate / (0.25 * (g * d * d * d).sqrt()), o.closed_end_pressure,
                 dg.last_iterations, dg.wall_corrections, wall.elapsed().as_secs_f64()
             );
-            next_print += 2.0 * tau;
+            next_print += if std::env::var("EVERY").is_ok() { 0.0 } else { 2.0 * tau };
+            if std::env::var("EVERY").is_ok() { let t = s.diagnostics().timings; println!("   nb {:.1} asm {:.1} solve {:.1} upd {:.1} ms", t.neighbours*1e3, t.assembly*1e3, t.solve*1e3, t.update*1e3); }
         }
         if s.observer().and_then(|o| o.nose_arrival_time()).is_some() || o.time > t_max {
             break;
@@ -76,34 +78,45 @@ fn run(args: &[String]) {
 }
 
 fn bench() {
-    println!("| particles | threads | steps | ms/step | neighbours | assembly | solve | update | CG it | us/particle-step |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    use pipe_isph::solver::PpeSolver;
+    println!("| particles | solver | threads | steps | ms/step | neighbours | assembly | solve | update | CG it | us/particle-step |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for (ppd, ld) in [(20u32, 22.0), (40, 22.0), (80, 22.0)] {
-        for threads in [1usize, 2] {
-            let method = Method { threads, ..Default::default() };
-            let mut s = Solver::new(pipe(ppd, ld, 0.0), method).unwrap();
-            let n = s.particles().x.len();
-            for _ in 0..5 {
-                s.step().unwrap();
+        for solver in [PpeSolver::Cholesky, PpeSolver::JacobiCg] {
+            for threads in [1usize, 2] {
+                let method = Method { threads, cfl: 0.2, ..Default::default() };
+                let mut s = Solver::new(pipe(ppd, ld, 0.0), method).unwrap();
+                s.set_ppe_solver(solver);
+                let n = s.particles().x.len();
+                // past the start-up transient: the first steps after the opening
+                let warm = 5;
+                for _ in 0..warm {
+                    s.step().unwrap();
+                }
+                let steps = match (ppd, solver) {
+                    (80, PpeSolver::JacobiCg) => 3,
+                    (80, _) => 5,
+                    (40, _) => 10,
+                    _ => 30,
+                };
+                let (mut tn, mut ta, mut ts, mut tu, mut it) = (0.0, 0.0, 0.0, 0.0, 0);
+                let w = Instant::now();
+                for _ in 0..steps {
+                    s.step().unwrap();
+                    let t = s.diagnostics().timings;
+                    tn += t.neighbours;
+                    ta += t.assembly;
+                    ts += t.solve;
+                    tu += t.update;
+                    it += t.iterations;
+                }
+                let total = w.elapsed().as_secs_f64() / steps as f64;
+                let k = 1e3 / steps as f64;
+                println!(
+                    "| {n} | {solver:?} | {threads} | {steps} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} | {:.2} |",
+                    total * 1e3, tn * k, ta * k, ts * k, tu * k, it / steps, total * 1e6 / n as f64
+                );
             }
-            let steps = if ppd >= 80 { 10 } else { 30 };
-            let (mut tn, mut ta, mut ts, mut tu, mut it) = (0.0, 0.0, 0.0, 0.0, 0);
-            let w = Instant::now();
-            for _ in 0..steps {
-                s.step().unwrap();
-                let t = s.diagnostics().timings;
-                tn += t.neighbours;
-                ta += t.assembly;
-                ts += t.solve;
-                tu += t.update;
-                it += t.iterations;
-            }
-            let total = w.elapsed().as_secs_f64() / steps as f64;
-            let k = 1e3 / steps as f64;
-            println!(
-                "| {n} | {threads} | {steps} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} | {:.3} |",
-                total * 1e3, tn * k, ta * k, ts * k, tu * k, it / steps, total * 1e6 / n as f64
-            );
         }
     }
 }
@@ -166,9 +179,39 @@ fn dbg(args: &[String]) {
     println!("fs {} : {:?}", fsn.len(), &fsn[..fsn.len().min(60)]);
 }
 
+fn snap(args: &[String]) {
+    let ppd: u32 = args.first().and_then(|s| s.parse().ok()).unwrap_or(10);
+    let ld: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(20.0);
+    let t: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1.0);
+    let x0: f64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(ld - 4.0);
+    let d = 0.05;
+    let shifting = std::env::var("NOSHIFT").is_err();
+    let mut s = Solver::new(pipe(ppd, ld, 0.0), Method { shifting, ..Default::default() }).unwrap();
+    if let Err(e) = s.advance_to(t) { println!("ERR {e}"); }
+    let p = s.particles();
+    let (nx, ny) = (100usize, 24usize);
+    let w = 5.0 * d / nx as f64;
+    let hgt = 1.4 * d / ny as f64;
+    let mut g = vec![vec![' '; nx]; ny];
+    for i in 0..p.x.len() {
+        let cx = ((p.x[i] - x0 * d) / w).floor();
+        let cy = ((p.y[i] + 0.3 * d) / hgt).floor();
+        if cx >= 0.0 && (cx as usize) < nx && cy >= 0.0 && (cy as usize) < ny {
+            g[cy as usize][cx as usize] = if p.free_surface[i] != 0 { 'o' } else { '#' };
+        }
+    }
+    println!("t {} x from {} d, outlet at {} d, top wall at row {}", s.time(), x0, ld, (1.3 * d / hgt) as usize);
+    for row in g.iter().rev() { println!("|{}|", row.iter().collect::<String>()); }
+    let o = s.outputs();
+    let loose = (0..p.x.len()).filter(|&i| p.x[i] > (ld - 3.0) * d && p.x[i] < (ld - 0.5) * d && p.y[i] > 0.65 * d).count();
+    println!("LOOSE {loose} {:?}", o);
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).filter(|a| a != "--bench").collect();
-    if args.first().map(|s| s == "dbg").unwrap_or(false) {
+    if args.first().map(|s| s == "snap").unwrap_or(false) {
+        snap(&args[1..]);
+    } else if args.first().map(|s| s == "dbg").unwrap_or(false) {
         dbg(&args[1..]);
     } else if args.first().map(|s| s == "tank").unwrap_or(false) {
         tank(&args[1..]);

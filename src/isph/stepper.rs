@@ -1,7 +1,8 @@
 //! predictor → PPE → corrector → move → shift, for fluid particles 0..n and wall ghosts
 //! regenerated every step. Every parallel loop writes only its own particle's result.
 
-use super::ppe::{Ppe, SolveStats};
+use super::ppe::{Direct, Ppe, SolveStats};
+use super::PpeSolver;
 use super::{FREE_SURFACE_DIV_R, SHIFT_A, SHIFT_MAX};
 use crate::config::Scheme;
 use crate::error::{Error, Result};
@@ -9,7 +10,7 @@ use crate::scene::Geometry;
 use crate::sph::kernel::Wendland;
 use crate::sph::neighbours::{CellList, SearchError};
 use crate::sph::operators as op;
-use crate::sph::par::{self, SharedMut};
+use crate::sph::par::SharedMut;
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -37,6 +38,7 @@ pub struct Params {
     pub scheme: Scheme,
     pub shifting: bool,
     pub tolerance: f64,
+    pub ppe_solver: PpeSolver,
     /// Speed above which the run is declared diverged [m/s].
     pub runaway_speed: f64,
 }
@@ -88,6 +90,7 @@ pub struct Stepper {
     unknown: Vec<u32>,
     row_of: Vec<u32>,
     ppe: Ppe,
+    direct: Direct,
     nx: Vec<f64>,
     ny: Vec<f64>,
     nu: Vec<f64>,
@@ -109,8 +112,7 @@ fn grow<T: Clone + Default>(v: &mut Vec<T>, n: usize) {
 }
 
 impl Stepper {
-    /// The free-surface flags and the t = 0⁺ state only need the neighbour lists; `step` does
-    /// everything. On error the fluid is left as it was before the step.
+    /// One projection step of length dt. On error the fluid is left as it was before the step.
     pub fn step(&mut self, fl: &mut Fluid, geo: &Geometry, prm: &Params, dt: f64, step: u64, time: f64) -> Result<StepReport> {
         let t0 = Instant::now();
         let nf = fl.x.len();
@@ -249,7 +251,7 @@ impl Stepper {
         grow(&mut self.div, nf);
         {
             let (cells, au, av, minv, fs) = (&self.cells, &self.au, &self.av, &self.minv, &self.fs);
-            let corrected = prm.scheme == Scheme::Corrected && std::env::var("PISPH_PLAINDIV").is_err();
+            let corrected = prm.scheme == Scheme::Corrected;
             self.div[..nf].par_iter_mut().enumerate().with_min_len(256).for_each(|(i, d)| {
                 *d = if fs[i] != 0 {
                     0.0
@@ -318,8 +320,19 @@ impl Stepper {
         let t2 = Instant::now();
 
         // --- solve ----------------------------------------------------------------------------
-        let max_iter = 20_000usize.max(4 * (nu as f64).sqrt() as usize);
-        let stats: SolveStats = self.ppe.solve_cg(prm.tolerance, max_iter);
+        let stats: SolveStats = match prm.ppe_solver {
+            PpeSolver::JacobiCg => {
+                let max_iter = 20_000usize.max(4 * (nu as f64).sqrt() as usize);
+                self.ppe.solve_cg(prm.tolerance, max_iter)
+            }
+            PpeSolver::Cholesky => match self.direct.solve(&mut self.ppe) {
+                Ok(()) => {
+                    let rr = self.ppe.relative_residual();
+                    SolveStats { iterations: 1, relative_residual: rr, converged: rr <= prm.tolerance }
+                }
+                Err(_) => SolveStats { iterations: 0, relative_residual: f64::INFINITY, converged: false },
+            },
+        };
         if !stats.converged {
             return Err(Error::SolverFailed { step, time, iterations: stats.iterations, relative_residual: stats.relative_residual });
         }
@@ -346,7 +359,6 @@ impl Stepper {
         {
             let (cells, ap, au, av, minv) = (&self.cells, &self.ap, &self.au, &self.av, &self.minv);
             let c = dt / rho;
-            let dbg_nocorr = std::env::var("PISPH_NOCORR").is_ok();
             self.nx[..nf]
                 .par_iter_mut()
                 .zip(self.ny[..nf].par_iter_mut())
@@ -355,7 +367,7 @@ impl Stepper {
                 .with_min_len(256)
                 .for_each(|(i, ((x, y), (u, v)))| {
                     let gs = op::gradient_sum(cells.of(i), vol, ap[i], |j| ap[j]);
-                    let gp = if dbg_nocorr { gs } else { op::apply(&minv[i], gs) };
+                    let gp = op::apply(&minv[i], gs);
                     *u = au[i] - c * gp[0];
                     *v = av[i] - c * gp[1];
                     *x = fl.x[i] + *u * dt;
@@ -507,7 +519,6 @@ impl Stepper {
             unknowns: nu,
             nnz: self.ppe.nnz(),
         };
-        let _ = par::CHUNK;
         Ok(StepReport {
             wall_corrections,
             removed,
