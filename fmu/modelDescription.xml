@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="pipe_isph" guid="{63a83206-0dc5-0410-88e2-fd2913b61283}" description="ISPH simulation of the emptying of a closed 2D tube after its end is opened (Benjamin's cavity, Fr = 1/2)" version="0.1.0" generationTool="pipe_isph (src/ffi/fmi2/description.rs)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="pipe_isph" guid="{5795a538-d271-caff-4f7b-61ad9a699474}" description="ISPH simulation of the emptying of a closed 2D tube after its end is opened (Benjamin's cavity, Fr = 1/2)" version="0.1.0" generationTool="pipe_isph (src/ffi/fmi2/description.rs)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="pipe_isph" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -64,7 +64,7 @@
       <Boolean start="true"/>
     </ScalarVariable>
     <ScalarVariable name="cfl" valueReference="9" description="Courant number of the time step, dt = cfl dx / max|u| (plus a gravity limit)" causality="parameter" variability="fixed">
-      <Real start="0.1" min="0.0001" max="1.0"/>
+      <Real start="0.2" min="0.0001" max="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="solver_tolerance" valueReference="10" description="Relative residual the pressure Poisson solve must reach" causality="parameter" variability="fixed">
       <Real start="1e-6" min="1e-14" max="0.01"/>

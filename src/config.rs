@@ -20,7 +20,8 @@ pub struct Method {
     pub scheme: Scheme,
     /// Lind et al. (2012) particle shifting.
     pub shifting: bool,
-    /// Courant number: dt = cfl * dx / max|u| (plus a gravity limit).
+    /// Courant number: dt = cfl * dx / max|u| (plus a gravity limit). Default 0.2: measured
+    /// stable at 10 and 20 particles across d, where 0.1 diverged (docs/validation.md).
     pub cfl: f64,
     /// Relative residual the pressure solve must reach.
     pub solver_tolerance: f64,
@@ -30,7 +31,7 @@ pub struct Method {
 
 impl Default for Method {
     fn default() -> Self {
-        Method { scheme: Scheme::Corrected, shifting: true, cfl: 0.1, solver_tolerance: 1e-6, threads: 0 }
+        Method { scheme: Scheme::Corrected, shifting: true, cfl: 0.2, solver_tolerance: 1e-6, threads: 0 }
     }
 }
 

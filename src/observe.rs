@@ -172,9 +172,11 @@ impl Observer {
     }
 
     /// The most upstream point of the air cavity connected to the outlet: dry cells of a grid
-    /// over the tube are flood-filled from the outlet column, the dry height of each column is
-    /// measured, and x_f is where it first reaches `NOSE_THICKNESS` d (interpolated between
-    /// columns, so it moves continuously rather than by cells).
+    /// over the tube are flood-filled from the outlet column, the dry (reached) height of each
+    /// column is measured, and x_f is the most upstream column where it reaches
+    /// `NOSE_THICKNESS` d (interpolated with the column before it, so it moves continuously
+    /// rather than by cells). Connection is the flood fill's business, not the scan's: a splash
+    /// that thins the cavity near the outlet does not move the nose.
     fn nose_position(&mut self, x: &[f64], y: &[f64]) -> f64 {
         self.mark_wet(x, y);
         self.flood_from_outlet();
@@ -187,21 +189,15 @@ impl Observer {
             s.dry_height[i] = n as f64 * cell;
         }
         let threshold = NOSE_THICKNESS * self.height;
-        let centre = |i: usize| (i as f64 + 0.5) * cell;
-        // Scan from the outlet upstream while the cavity stays thick enough.
-        if s.dry_height[nx - 1] < threshold {
-            return self.length;
+        match s.dry_height.iter().position(|&h| h >= threshold) {
+            None => self.length,
+            Some(0) => 0.0,
+            Some(i) => {
+                let (h_up, h_down) = (s.dry_height[i - 1], s.dry_height[i]);
+                let f = (threshold - h_up) / (h_down - h_up);
+                ((i as f64 - 0.5 + f) * cell).clamp(0.0, self.length)
+            }
         }
-        let mut i = nx - 1;
-        while i > 0 && s.dry_height[i - 1] >= threshold {
-            i -= 1;
-        }
-        if i == 0 {
-            return 0.0;
-        }
-        let (h_up, h_down) = (s.dry_height[i - 1], s.dry_height[i]);
-        let f = (threshold - h_up) / (h_down - h_up);
-        (centre(i - 1) + f * cell).clamp(0.0, self.length)
     }
 
     /// A cell is wet when a fluid particle lies within one particle spacing of its centre: on a
@@ -405,6 +401,25 @@ mod tests {
         assert!((r.cavity_depth / c.height - a).abs() < 0.03, "h/d {}", r.cavity_depth / c.height);
         // eq. (36) at a = 1/2: (1/2)·√(2·1/2) = 0.5
         assert!((r.froude_number_depth - 0.5).abs() < 0.02, "{}", r.froude_number_depth);
+    }
+
+    #[test]
+    fn a_splash_near_the_outlet_does_not_move_the_nose() {
+        let c = cfg();
+        let dx = c.height / 20.0;
+        let (mut x, mut y) = lattice(&c, dx, 0.5, 0.5);
+        // a blob of spray against the top wall, 4 d upstream of the outlet, filling the
+        // cavity's upper half over a short stretch
+        for i in 0..6 {
+            for j in 0..8 {
+                x.push(c.length - 4.0 * c.height + i as f64 * dx);
+                y.push(c.height - (j as f64 + 0.5) * dx);
+            }
+        }
+        let z = vec![0.0; x.len()];
+        let mut o = Observer::new(&c, dx, dx * dx);
+        o.update(0.0, &x, &y, &z, &z, &z);
+        assert!((o.outputs().front_position - 0.5).abs() < 0.1 * c.height, "{}", o.outputs().front_position);
     }
 
     #[test]

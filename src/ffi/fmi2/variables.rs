@@ -140,7 +140,7 @@ pub const VARIABLES: &[Variable] = &[
         "ISPH scheme: 0 = the paper as published, 1 = corrected (default)"),
     param("shifting", vr::SHIFTING, Type::Boolean, None, 1.0, None, None, false,
         "Particle shifting stabiliser (Lind et al. 2012) on"),
-    param("cfl", vr::CFL, Type::Real, None, 0.1, Some(1e-4), Some(1.0), false,
+    param("cfl", vr::CFL, Type::Real, None, 0.2, Some(1e-4), Some(1.0), false,
         "Courant number of the time step, dt = cfl dx / max|u| (plus a gravity limit)"),
     param("solver_tolerance", vr::SOLVER_TOLERANCE, Type::Real, None, 1e-6, Some(1e-14), Some(1e-2), false,
         "Relative residual the pressure Poisson solve must reach"),
