@@ -67,6 +67,8 @@ pub struct Observer {
     cos_theta: f64,
     dx: f64,
     particle_volume: f64,
+    /// Gate opening at the outlet plane: the flow leaves through 0 ≤ y ≤ valve_opening·d.
+    valve_opening: f64,
     /// Cavity grid: cells of `cell` × `cell`, nx columns over [0, L], ny rows over [0, d].
     cell: f64,
     nx: usize,
@@ -95,6 +97,7 @@ impl Observer {
             cos_theta: theta.cos(),
             dx,
             particle_volume,
+            valve_opening: cfg.valve_opening,
             cell,
             nx,
             ny,
@@ -111,6 +114,11 @@ impl Observer {
         (self.height / self.gravity).sqrt()
     }
 
+    /// The gate moved (the solver passes on every change).
+    pub fn set_valve_opening(&mut self, opening: f64) {
+        self.valve_opening = opening;
+    }
+
     /// Take a new reading from the fluid particles (tube frame) at `time`.
     pub fn update(&mut self, time: f64, x: &[f64], y: &[f64], u: &[f64], _v: &[f64], p: &[f64]) {
         let front = self.nose_position(x, y);
@@ -119,7 +127,7 @@ impl Observer {
         let gd = (self.gravity * self.height).sqrt();
         let (depth, station) = self.cavity_depth(front, x);
         self.last = PipeObservation {
-            outflow_rate: self.outlet_flux(x, u),
+            outflow_rate: self.outlet_flux(x, y, u),
             front_position: front,
             front_speed: speed,
             froude_number: speed / gd,
@@ -292,16 +300,21 @@ impl Observer {
         a * (2.0 * head.max(0.0)).sqrt()
     }
 
-    /// Flux through x = L: Σ V u w(x − L), with w a unit-area hat of half-width 2 dx, a smooth
-    /// particle estimate of ∫ u dy across the plane. A hat whose half-width is a whole number
-    /// of spacings sums to exactly one over a row of particles, wherever the row sits.
-    fn outlet_flux(&self, x: &[f64], u: &[f64]) -> f64 {
+    /// Flux through the opening of the outlet plane (x = L, 0 ≤ y ≤ valve_opening·d):
+    /// Σ V u w(x − L), with w a unit-area hat of half-width 2 dx, a smooth particle estimate of
+    /// ∫ u dy across the opening. A hat whose half-width is a whole number of spacings sums to
+    /// exactly one over a row of particles, wherever the row sits. Spray already outside the
+    /// tube's cross-section (falling below the bottom wall, or beside a shut gate) is not flow
+    /// through the opening.
+    fn outlet_flux(&self, x: &[f64], y: &[f64], u: &[f64]) -> f64 {
         let half = 2.0 * self.dx;
+        let top = self.valve_opening * self.height;
         x.iter()
+            .zip(y)
             .zip(u)
-            .map(|(&xi, &ui)| {
+            .map(|((&xi, &yi), &ui)| {
                 let r = (xi - self.length).abs() / half;
-                if r < 1.0 {
+                if r < 1.0 && (0.0..=top).contains(&yi) {
                     self.particle_volume * ui * (1.0 - r) / half
                 } else {
                     0.0
@@ -442,6 +455,21 @@ mod tests {
             let q = o.outputs().outflow_rate;
             assert!((q - exact).abs() < 1e-9 * exact, "offset {offset}: q {q} vs {exact}");
         }
+    }
+
+    #[test]
+    fn no_flux_through_a_shut_gate() {
+        let c = PipeConfig { valve_opening: 0.0, ..cfg() };
+        let dx = c.height / 20.0;
+        let (x, y): (Vec<f64>, Vec<f64>) =
+            (0..40).map(|i| (c.length - 2.0 * dx + 0.1 * i as f64 * dx, 0.5 * c.height)).unzip();
+        let u = vec![0.7; x.len()];
+        let mut o = Observer::new(&c, dx, dx * dx);
+        o.update(0.0, &x, &y, &u, &u, &u);
+        assert_eq!(o.outputs().outflow_rate, 0.0);
+        o.set_valve_opening(1.0);
+        o.update(0.1, &x, &y, &u, &u, &u);
+        assert!(o.outputs().outflow_rate > 0.0);
     }
 
     #[test]

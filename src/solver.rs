@@ -247,6 +247,9 @@ impl Solver {
         if let SceneConfig::Pipe(c) = &mut self.st.scene {
             if c.valve_opening != opening {
                 c.valve_opening = opening;
+                if let Some(o) = self.st.observer.as_mut() {
+                    o.set_valve_opening(opening);
+                }
                 self.geometry = scene::geometry(&self.st.scene, H_OVER_DX * self.st.dx, self.st.dx, self.st.dy);
             }
         }
