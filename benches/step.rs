@@ -54,7 +54,21 @@ fn run(args: &[String]) {
                 dg.last_iterations, dg.wall_corrections, wall.elapsed().as_secs_f64()
             );
             next_print += if std::env::var("EVERY").is_ok() { 0.0 } else { 2.0 * tau };
-            if std::env::var("EVERY").is_ok() { let t = s.diagnostics().timings; println!("   nb {:.1} asm {:.1} solve {:.1} upd {:.1} ms", t.neighbours*1e3, t.assembly*1e3, t.solve*1e3, t.update*1e3); }
+            if std::env::var("EVERY").is_ok() {
+                let pp = s.particles();
+                let (mut im, mut um) = (0, 0.0);
+                for i in 0..pp.x.len() { let sp = pp.u[i].hypot(pp.v[i]); if sp > um { um = sp; im = i; } }
+                println!("   max speed {um:.3} at ({:.4}, {:.4}) p {:.1} fs {} pmin {:.0} pmax {:.0}", pp.x[im] / d, pp.y[im] / d, pp.p[im], pp.free_surface[im],
+                    pp.p.iter().cloned().fold(f64::INFINITY, f64::min), pp.p.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+                let (mut ip, mut pm) = (0, 0.0);
+                for i in 0..pp.x.len() { if pp.p[i].abs() > pm { pm = pp.p[i].abs(); ip = i; } }
+                if pm > 2000.0 && std::env::var("DUMP").is_ok() {
+                    let h = 1.5 * s.spacing();
+                    println!("DUMP around {ip}");
+                    for j in 0..pp.x.len() { let r = (pp.x[j]-pp.x[ip]).hypot(pp.y[j]-pp.y[ip]); if r < 2.0*h { println!("  j {j} dx {:+.3} dy {:+.3} (x/d {:.3} y/d {:.3}) u {:+.3} v {:+.3} p {:.0} fs {}", (pp.x[j]-pp.x[ip])/s.spacing(), (pp.y[j]-pp.y[ip])/s.spacing(), pp.x[j]/d, pp.y[j]/d, pp.u[j], pp.v[j], pp.p[j], pp.free_surface[j]); } }
+                    std::process::exit(0);
+                }
+                let t = s.diagnostics().timings; println!("   nb {:.1} asm {:.1} solve {:.1} upd {:.1} ms", t.neighbours*1e3, t.assembly*1e3, t.solve*1e3, t.update*1e3); }
         }
         if s.observer().and_then(|o| o.nose_arrival_time()).is_some() || o.time > t_max {
             break;

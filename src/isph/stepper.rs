@@ -187,8 +187,9 @@ impl Stepper {
                 .for_each(|(i, (((dr, f), m), (gx, gy)))| {
                     let nbs = cells.of(i);
                     *dr = op::div_r(nbs, vol);
+                    let (inv, _lmin) = op::correction_inverse(nbs, vol);
                     *f = (*dr < FREE_SURFACE_DIV_R) as u8;
-                    *m = op::correction_inverse(nbs, vol);
+                    *m = inv;
                     let (mut sx, mut sy) = (0.0, 0.0);
                     for nb in nbs {
                         sx += nb.f * nb.rx;
@@ -375,7 +376,14 @@ impl Stepper {
                 });
         }
 
-        // --- shifting (Lind et al. 2012, surface-normal component removed near the surface) ---
+        // --- shifting (Lind et al. 2012). Only the free-surface particles lose the component
+        // along the surface normal (the W-weighted mean normal of the free-surface particles
+        // around them); particles below the surface shift fully. Removing the normal shift
+        // also from every particle with a free-surface neighbour (two to three rows) left the
+        // rows under the surface free to cluster in the normal direction: a particle was driven
+        // into its neighbours while its own pressure spike exerted no force on it (a spike has
+        // no difference-form gradient at its own particle) and the run blew up within 0.1 s at
+        // 10 across d, C = 0.05; with the normal removed at the surface only it ran to the end.
         if prm.shifting {
             let (cells, fs, gcx, gcy) = (&self.cells, &self.fs, &self.gcx, &self.gcy);
             let (h, dx) = (k.h, prm.dx);
@@ -404,13 +412,15 @@ impl Stepper {
                     my += k.w(0.0) * b;
                     near = true;
                 }
-                for nb in cells.of(i) {
-                    let j = nb.j as usize;
-                    if j < nf && fs[j] != 0 {
-                        let (a, b) = normal(j);
-                        mx += nb.w * a;
-                        my += nb.w * b;
-                        near = true;
+                if fs[i] != 0 {
+                    for nb in cells.of(i) {
+                        let j = nb.j as usize;
+                        if j < nf && fs[j] != 0 {
+                            let (a, b) = normal(j);
+                            mx += nb.w * a;
+                            my += nb.w * b;
+                            near = true;
+                        }
                     }
                 }
                 if near {

@@ -11,11 +11,16 @@ pub fn div_r(nbs: &[Nb], vol: f64) -> f64 {
     -vol * nbs.iter().map(|n| n.f * (n.rx * n.rx + n.ry * n.ry)).sum::<f64>()
 }
 
-/// Chen's correction matrix Γᵢ = Σⱼ V ∇ᵢWᵢⱼ ⊗ (xⱼ − xᵢ), eq. (29), returned inverted as
-/// [a, b, c, d] (row-major). Where Γ is near-singular (det < `MIN_DET`: a particle with too few
-/// neighbours to fit a linear field) the identity is returned, i.e. no correction.
+/// Chen's correction matrix Γᵢ = Σⱼ V ∇ᵢWᵢⱼ ⊗ (xⱼ − xᵢ), eq. (29) (symmetric here), returned
+/// inverted as [a, b, c, d] (row-major) together with its smallest eigenvalue λ_min (Marrone
+/// et al. 2010 read the free surface off it). The inverse is taken with the eigenvalues of Γ
+/// raised to at least `MIN_EIGEN`: a particle whose neighbourhood is thin in one direction (a
+/// filament, a corner) would otherwise have its gradient and divergence in that direction
+/// amplified by 1/λ_min without bound (a safety bound: 0.1, 0.2 and 0.5 made no measurable
+/// difference to the runs of docs/validation.md). Γ = I in a full
+/// neighbourhood; where Γ has no positive eigenvalue the identity is returned.
 #[inline]
-pub fn correction_inverse(nbs: &[Nb], vol: f64) -> [f64; 4] {
+pub fn correction_inverse(nbs: &[Nb], vol: f64) -> ([f64; 4], f64) {
     let (mut xx, mut xy, mut yy) = (0.0, 0.0, 0.0);
     for n in nbs {
         xx -= n.f * n.rx * n.rx;
@@ -23,15 +28,32 @@ pub fn correction_inverse(nbs: &[Nb], vol: f64) -> [f64; 4] {
         yy -= n.f * n.ry * n.ry;
     }
     let (xx, xy, yy) = (vol * xx, vol * xy, vol * yy);
-    let det = xx * yy - xy * xy;
-    if det < MIN_DET {
-        return [1.0, 0.0, 0.0, 1.0];
+    let half_tr = 0.5 * (xx + yy);
+    let r = (0.25 * (xx - yy) * (xx - yy) + xy * xy).sqrt();
+    let (l1, l2) = (half_tr + r, half_tr - r);
+    if !(l1 > 0.0) {
+        return ([1.0, 0.0, 0.0, 1.0], 0.0);
     }
-    [yy / det, -xy / det, -xy / det, xx / det]
+    let m = MIN_EIGEN;
+    let (c1, c2) = (l1.max(m), l2.max(m));
+    // eigenvector of l1: (xy, l1 − xx) or (l1 − yy, xy)
+    let (mut ex, mut ey) = if (l1 - xx).abs() + xy.abs() > (l1 - yy).abs() + xy.abs() { (xy, l1 - xx) } else { (l1 - yy, xy) };
+    let norm = (ex * ex + ey * ey).sqrt();
+    if norm > 0.0 {
+        ex /= norm;
+        ey /= norm;
+    } else {
+        ex = 1.0;
+        ey = 0.0;
+    }
+    // Γ⁻¹ = e e ᵀ/c1 + f fᵀ/c2, f ⟂ e
+    let (a, b) = (1.0 / c1, 1.0 / c2);
+    let inv = [a * ex * ex + b * ey * ey, (a - b) * ex * ey, (a - b) * ex * ey, a * ey * ey + b * ex * ex];
+    (inv, l2.max(0.0))
 }
 
-/// det Γ below which the correction is not applied (Γ = I in a full neighbourhood).
-pub const MIN_DET: f64 = 0.1;
+/// Eigenvalues of Γ are raised to at least this before inverting.
+pub const MIN_EIGEN: f64 = 0.2;
 
 /// Σⱼ V (fⱼ − fᵢ) ∇ᵢWᵢⱼ, eq. (15); multiply by Γ⁻¹ for the corrected gradient of eq. (29).
 #[inline]
