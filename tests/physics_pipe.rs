@@ -66,7 +66,7 @@ fn benjamin_fr(a: f64) -> f64 {
 }
 
 #[test]
-#[ignore = "too slow for CI (about 7 min at 20 particles across d) and fails: measured at 20 across d, L/d 20, CFL 0.2: see docs/validation.md"]
+#[ignore = "fails, and ~2.5 min: measured at 20 across d, L/d 20, C 0.2: Fr 0.4715 (-5.7%), h/d 0.4988, q 0.992, arrival 3.013 s (+5.5%), max Fr 0.474 (docs/validation.md)"]
 fn horizontal_tube_follows_benjamin() {
     let r = run(20, 20.0, 0.05, 0.8, 0.3, true);
     assert!((r.fr - 0.5).abs() < 0.03 * 0.5, "Fr {}", r.fr);
@@ -86,7 +86,7 @@ fn froude_similarity() {
 }
 
 #[test]
-#[ignore = "fails: the measured Fr lies below Benjamin's balance for the measured h/d (nose held back); values in docs/validation.md"]
+#[ignore = "fails: Fr 0.4715 against Benjamin's 0.4999 at the measured a = 0.4988 (0.028 below: the nose is held back), 20 across d, C 0.2 (docs/validation.md)"]
 fn momentum_balance() {
     let r = run(20, 20.0, 0.05, 0.8, 0.3, false);
     assert!((r.fr - benjamin_fr(r.a)).abs() < 0.01, "Fr {} vs Benjamin {} at a = {}", r.fr, benjamin_fr(r.a), r.a);
