@@ -40,8 +40,9 @@ pub fn front_chart(path: &Path, series: &[(f64, f64)], length: f64, height: f64,
         .build_cartesian_2d(0.0..t_end, 0.0..length)?;
     chart.configure_mesh().x_desc("t [s]").y_desc("front position x_f [m]").draw()?;
     let c = 0.5 * (gravity * height).sqrt();
+    let t_arrival = (length / c).min(t_end);
     chart
-        .draw_series(LineSeries::new([(0.0, length), (t_end, (length - c * t_end).max(0.0))], BLACK.stroke_width(2)))?
+        .draw_series(LineSeries::new([(0.0, length), (t_arrival, length - c * t_arrival)], BLACK.stroke_width(2)))?
         .label("Benjamin (1968): Fr = 1/2")
         .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(2)));
     chart
