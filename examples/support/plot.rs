@@ -59,7 +59,12 @@ pub fn pressure_snapshot(path: &Path, parts: &Particles<'_>, length: f64, height
     let (w, h) = (1400u32, 620u32);
     let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
     root.fill(&WHITE)?;
-    let (p_min, p_max) = parts.p.iter().fold((f64::MAX, f64::MIN), |(a, b), &p| (a.min(p), b.max(p)));
+    // colour range from the 1st to the 99th percentile: a few spray particles must not wash out
+    // the pressure field of the tube
+    let mut sorted: Vec<f64> = parts.p.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let pick = |q: f64| sorted.get(((sorted.len().max(1) - 1) as f64 * q) as usize).copied().unwrap_or(0.0);
+    let (p_min, p_max) = (pick(0.01), pick(0.99));
     let (p_min, p_max) = if p_min < p_max { (p_min, p_max) } else { (0.0, 1.0) };
     let colour = |p: f64| ViridisRGB::get_color_normalized(p, p_min, p_max);
     let areas = root.split_evenly((2, 1));
@@ -67,7 +72,7 @@ pub fn pressure_snapshot(path: &Path, parts: &Particles<'_>, length: f64, height
     let windows = [(-0.05 * length, 1.1 * length), ((focus - half).max(-0.5 * height), (focus - half).max(-0.5 * height) + 2.0 * half)];
     for (k, (area, (x0, x1))) in areas.iter().zip(windows).enumerate() {
         let title = if k == 0 {
-            format!("t = {time:.3} s, pressure {p_min:.0} to {p_max:.0} Pa (viridis)")
+            format!("t = {time:.3} s, pressure {p_min:.0} (dark) to {p_max:.0} Pa (yellow), 1st-99th percentile")
         } else {
             "around the cavity nose".to_string()
         };
@@ -78,7 +83,7 @@ pub fn pressure_snapshot(path: &Path, parts: &Particles<'_>, length: f64, height
             .y_label_area_size(55)
             .build_cartesian_2d(x0..x1, -1.5 * height..1.2 * height)?;
         chart.configure_mesh().disable_mesh().x_desc("x [m]").y_desc("y [m]").draw()?;
-        let radius = if k == 0 { 1 } else { 3 };
+        let radius = if k == 0 { 1 } else { 2 };
         chart.draw_series(
             parts.x.iter().zip(parts.y).zip(parts.p)
                 .filter(|((&x, _), _)| x >= x0 && x <= x1)
