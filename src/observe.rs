@@ -6,28 +6,8 @@
 //! bottom wall (0) to the top wall (d).
 
 use crate::config::PipeConfig;
+use crate::outputs::Outputs;
 use serde::{Deserialize, Serialize};
-
-/// One reading of the pipe observables. Flow quantities are per unit width.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct PipeObservation {
-    /// Flux through the outlet plane x = L [m²/s].
-    pub outflow_rate: f64,
-    /// Nose position x_f [m]: L before the cavity enters, falling toward 0.
-    pub front_position: f64,
-    /// c = −dx_f/dt [m/s], a least-squares slope over the last `SPEED_WINDOW` √(d/g).
-    pub front_speed: f64,
-    /// Drift Froude number c / √(g d).
-    pub froude_number: f64,
-    /// Depth-based Froude number: eq. (36), generalised to inclined tubes (docs/method.md).
-    pub froude_number_depth: f64,
-    /// Liquid depth under the cavity at the station x_f + `depth_station_offset` [m].
-    pub cavity_depth: f64,
-    /// Liquid area inside 0 ≤ x ≤ L [m²].
-    pub liquid_volume: f64,
-    /// Mean pressure on the closed end x = 0 [Pa].
-    pub closed_end_pressure: f64,
-}
 
 /// Cavity thickness (fraction of d) that marks the nose: thin enough to sit within a few
 /// percent of d of the tip (Benjamin's free surface leaves the wall at 60°, so the offset is
@@ -73,7 +53,8 @@ pub struct Observer {
     cell: f64,
     nx: usize,
     ny: usize,
-    last: PipeObservation,
+    /// The pipe fields of the last reading (time, steps and particles are the solver's).
+    last: Outputs,
     history: Vec<(f64, f64)>,
     next_sample: f64,
     arrival: Option<f64>,
@@ -101,7 +82,7 @@ impl Observer {
             cell,
             nx,
             ny,
-            last: PipeObservation { front_position: cfg.length, ..Default::default() },
+            last: Outputs { front_position: cfg.length, ..Default::default() },
             history: Vec::new(),
             next_sample: 0.0,
             arrival: None,
@@ -126,7 +107,7 @@ impl Observer {
         let speed = self.front_speed();
         let gd = (self.gravity * self.height).sqrt();
         let (depth, station) = self.cavity_depth(front, x);
-        self.last = PipeObservation {
+        self.last = Outputs {
             outflow_rate: self.outlet_flux(x, y, u),
             front_position: front,
             front_speed: speed,
@@ -136,13 +117,17 @@ impl Observer {
             liquid_volume: self.particle_volume
                 * x.iter().filter(|&&xi| (0.0..=self.length).contains(&xi)).count() as f64,
             closed_end_pressure: self.closed_end_pressure(x, p),
+            time,
+            ..Default::default()
         };
         if self.arrival.is_none() && front <= ARRIVAL * self.height {
             self.arrival = Some(time);
         }
     }
 
-    pub fn outputs(&self) -> PipeObservation {
+    /// The pipe fields of [`Outputs`] from the last reading; time, steps and particle count
+    /// are left for the solver to fill.
+    pub fn outputs(&self) -> Outputs {
         self.last
     }
 

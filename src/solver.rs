@@ -259,21 +259,11 @@ impl Solver {
     pub fn outputs(&self) -> Outputs {
         let st = &self.st;
         let n = st.fluid.x.len();
-        let mut o = Outputs { time: st.time, steps: st.steps, particles: n as u64, ..Default::default() };
-        match &st.observer {
-            Some(obs) => {
-                let r = obs.outputs();
-                o.outflow_rate = r.outflow_rate;
-                o.front_position = r.front_position;
-                o.front_speed = r.front_speed;
-                o.froude_number = r.froude_number;
-                o.froude_number_depth = r.froude_number_depth;
-                o.cavity_depth = r.cavity_depth;
-                o.liquid_volume = r.liquid_volume;
-                o.closed_end_pressure = r.closed_end_pressure;
-            }
-            None => o.liquid_volume = n as f64 * st.volume,
-        }
+        let mut o = match &st.observer {
+            Some(obs) => obs.outputs(),
+            None => Outputs { liquid_volume: n as f64 * st.volume, ..Default::default() },
+        };
+        (o.time, o.steps, o.particles) = (st.time, st.steps, n as u64);
         for v in [
             &mut o.outflow_rate,
             &mut o.front_position,
