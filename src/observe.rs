@@ -25,6 +25,11 @@ const DEPTH_STATION: f64 = 3.0;
 const DEPTH_SLAB: f64 = 0.25;
 /// The nose has reached the closed end once x_f is within this many d of it.
 const ARRIVAL: f64 = 0.1;
+/// Slack of the nose kinematics check, in units of d: the nose is a free-surface point and
+/// cannot run ahead of the liquid, but its definition (the first column NOSE_THICKNESS d dry)
+/// lets it jump when a thin film peels off the top wall, by up to about ½ d (isph-findings'
+/// stick-slip). A jump beyond one d in a step is liquid falling off a wall upstream of the nose.
+const NOSE_JUMP: f64 = 1.0;
 
 /// Reusable grids for the cavity search; rebuilt after deserialisation, never allocated per step
 /// once sized.
@@ -103,6 +108,33 @@ impl Observer {
     /// Take a new reading from the fluid particles (tube frame) at `time`.
     pub fn update(&mut self, time: f64, x: &[f64], y: &[f64], u: &[f64], _v: &[f64], p: &[f64]) {
         let front = self.nose_position(x, y);
+        self.update_with_front(time, front, x, y, u, p);
+    }
+
+    /// The nose for the proposed positions of a step of length `dt`, refused when it ran
+    /// further upstream than any liquid particle could carry it (plus `NOSE_JUMP` d): an
+    /// incompressible liquid sealed by the closed end cannot open a void upstream of the nose,
+    /// so such a jump means the pressure failed to hold the liquid on a wall.
+    pub fn checked_front(&mut self, x: &[f64], y: &[f64], u: &[f64], v: &[f64], dt: f64) -> Result<f64, String> {
+        let front = self.nose_position(x, y);
+        // against the most upstream nose so far: a wave that touches the top wall closes the
+        // cavity for a moment (the nose reads further downstream), and its reopening is no jump
+        let before = self.history.iter().map(|s| s.1).fold(self.last.front_position, f64::min);
+        let fastest = u.iter().zip(v).map(|(a, b)| a.hypot(*b)).fold(0.0, f64::max);
+        let reach = fastest * dt + NOSE_JUMP * self.height;
+        if before - front > reach {
+            return Err(format!(
+                "the cavity nose jumped upstream from x = {before:.4} m (its furthest so far) to {front:.4} m in one step ({:.2} d; the fastest \
+                 particle moves {:.2e} d): the liquid came off a wall upstream of the nose",
+                (before - front) / self.height,
+                fastest * dt / self.height
+            ));
+        }
+        Ok(front)
+    }
+
+    /// Take a new reading with the nose already found (by `checked_front` on the same positions).
+    pub fn update_with_front(&mut self, time: f64, front: f64, x: &[f64], y: &[f64], u: &[f64], p: &[f64]) {
         self.record(time, front);
         let speed = self.front_speed();
         let gd = (self.gravity * self.height).sqrt();

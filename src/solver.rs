@@ -201,14 +201,28 @@ impl Solver {
         let prm = self.params();
         let (st, stepper, geo) = (&mut self.st, &mut self.stepper, &self.geometry);
         let (step, time) = (st.steps + 1, st.time);
-        let report = self.pool.install(|| stepper.step(&mut st.fluid, geo, &prm, dt, step, time))?;
+        let (fluid, observer) = (&mut st.fluid, &mut st.observer);
+        let mut front = None;
+        let report = self.pool.install(|| {
+            stepper.step(fluid, geo, &prm, (dt, step, time), |x, y, u, v| {
+                if let Some(o) = observer.as_mut() {
+                    front = Some(o.checked_front(x, y, u, v, dt)?);
+                }
+                Ok(())
+            })
+        })?;
         st.time += dt;
         st.steps += 1;
         st.wall_corrections += report.wall_corrections;
         st.removed += report.removed;
         st.last_iterations = report.solve.map(|s| s.iterations as u64).unwrap_or(0);
         st.max_speed = max_speed(&st.fluid);
-        self.observe();
+        if let (Some(o), Some(front)) = (st.observer.as_mut(), front) {
+            // the particles removed in the commit lay beyond the outlet region, outside the
+            // observer's grid: the nose of the proposed positions is that of the committed ones
+            let f = &st.fluid;
+            o.update_with_front(st.time, front, &f.x, &f.y, &f.u, &f.p);
+        }
         Ok(dt)
     }
 

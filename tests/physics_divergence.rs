@@ -1,7 +1,7 @@
 //! Test 8 of issue 2: a run that diverges stops with an error naming the step, the time, the
 //! quantity and where; the state is left as it was before the failing step.
 
-use pipe_isph::{Error, Method, PipeConfig, SceneConfig, Solver};
+use pipe_isph::{Error, Method, PipeConfig, SceneConfig, Scheme, Solver};
 
 #[test]
 fn a_diverging_run_names_step_and_quantity() {
@@ -38,4 +38,30 @@ fn a_diverging_run_names_step_and_quantity() {
         other => panic!("unexpected error {other:?}"),
     }
     assert!(e.to_string().contains("step"));
+}
+
+#[test]
+fn liquid_falling_off_the_walls_is_a_divergence_not_a_fast_nose() {
+    // The paper's scheme as printed (plain mirrored ghost pressure, p = 0 at the surface
+    // particles) lets the liquid fall off the top wall: the "cavity" then reaches the closed end
+    // at once, which no liquid motion can do. That must stop the run, not read as a Froude number.
+    let cfg = PipeConfig { length: 0.5, height: 0.05, particles_per_height: 10, ..Default::default() };
+    let method = Method { scheme: Scheme::Paper, ..Default::default() };
+    let mut s = Solver::new(SceneConfig::Pipe(cfg), method).unwrap();
+    let tau = (0.05f64 / 9.81).sqrt();
+    let err = loop {
+        match s.step() {
+            Ok(_) => {
+                let o = s.outputs();
+                assert!(o.froude_number <= 0.5273, "Fr {} at t = {} s: a collapse read as a nose", o.froude_number, o.time);
+                assert!(o.time < 40.0 * tau, "the paper scheme ran to t = {} s without failing", o.time);
+            }
+            Err(e) => break e,
+        }
+    };
+    println!("{err}");
+    match &err {
+        Error::Diverged { what, .. } => assert!(what.contains("nose") && what.contains(" m"), "{what}"),
+        other => panic!("unexpected error {other:?}"),
+    }
 }

@@ -112,8 +112,17 @@ fn grow<T: Clone + Default>(v: &mut Vec<T>, n: usize) {
 }
 
 impl Stepper {
-    /// One projection step of length dt. On error the fluid is left as it was before the step.
-    pub fn step(&mut self, fl: &mut Fluid, geo: &Geometry, prm: &Params, dt: f64, step: u64, time: f64) -> Result<StepReport> {
+    /// One projection step of length dt. `accept` sees the new positions and velocities before
+    /// they are committed and may refuse them (a run-level check, e.g. the pipe's nose
+    /// kinematics) with a message. On error the fluid is left as it was before the step.
+    pub fn step(
+        &mut self,
+        fl: &mut Fluid,
+        geo: &Geometry,
+        prm: &Params,
+        (dt, step, time): (f64, u64, f64),
+        accept: impl FnOnce(&[f64], &[f64], &[f64], &[f64]) -> std::result::Result<(), String>,
+    ) -> Result<StepReport> {
         let t0 = Instant::now();
         let nf = fl.x.len();
         let k = &prm.kernel;
@@ -499,6 +508,7 @@ impl Stepper {
             return Err(diverged(format!("pressure of particle {i} at ({:.5}, {:.5}) m is not finite", fl.x[i], fl.y[i])));
         }
         let wall_corrections = self.flag[..nf].iter().filter(|&&f| f != 0).count() as u64;
+        accept(&self.nx[..nf], &self.ny[..nf], &self.nu[..nf], &self.nv[..nf]).map_err(diverged)?;
 
         // --- commit, removing particles that left the region ---------------------------------
         let mut m = 0;
