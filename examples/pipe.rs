@@ -4,7 +4,8 @@
 //!     cargo run --release --example pipe [-- key=value ...]
 //!
 //! keys: height, ratio (L/d), ppd (particles across d), angle (deg), scheme (corrected|paper),
-//! shifting (true|false), cfl, out (directory). Writes into out/ (default ./out):
+//! shifting (true|false), cfl, out (directory), until (arrival|emptied: stop when the nose
+//! reaches the closed end, default, or when less than 5% of the liquid is left). Writes into out/ (default ./out):
 //! pipe.csv (every sample), front.png (x_f(t) beside Benjamin), snapshot.png (particles coloured
 //! by pressure), vtk/pipe_NNNN.vtk (ParaView).
 
@@ -30,6 +31,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let mut method = Method::default();
     let mut ratio = 20.0;
     let mut out = PathBuf::from("out");
+    let mut until_emptied = false;
     for arg in std::env::args().skip(1) {
         let (key, value) = arg.split_once('=').ok_or(format!("expected key=value, got {arg}"))?;
         match key {
@@ -41,6 +43,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             "shifting" => method.shifting = value.parse()?,
             "cfl" => method.cfl = value.parse()?,
             "out" => out = value.into(),
+            "until" => until_emptied = value == "emptied",
             _ => return Err(format!("unknown key {key}").into()),
         }
     }
@@ -52,7 +55,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let mut solver = Solver::new(SceneConfig::Pipe(cfg.clone()), method)?;
     let tau = (height / gravity).sqrt();
     let t_theory = 2.0 * ratio * tau; // nose arrival at Fr = 1/2
-    let t_max = 1.6 * t_theory;
+    let t_max = if until_emptied { 20.0 } else { 1.6 } * t_theory;
     let sample = 0.05 * tau;
     println!(
         "pipe_isph: L = {length} m, d = {height} m, θ = {}°, {} particles across d; Benjamin's nose arrives at {t_theory:.3} s",
@@ -93,7 +96,9 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             plot::pressure_snapshot(&out.join("snapshot.png"), &solver.particles(), length, height, o.front_position, o.time)?;
             snapshot_written = true;
         }
-        if o.front_position <= 0.1 * height || o.time >= t_max {
+        let obs = solver.observer().expect("a pipe scene");
+        let done = if until_emptied { obs.emptying_time().is_some() } else { obs.nose_arrival_time().is_some() };
+        if done || o.time >= t_max {
             break;
         }
         solver.advance_to(o.time + sample)?;
@@ -104,6 +109,14 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     println!(
         "done: t = {:.3} s ({} steps) in {wall:.1} s wall time; nose at {:.4} m; Benjamin's arrival {t_theory:.3} s",
         o.time, o.steps, o.front_position
+    );
+    let obs = solver.observer().expect("a pipe scene");
+    let show = |t: Option<f64>| t.map_or("not reached".to_string(), |t| format!("{t:.3} s"));
+    println!(
+        "nose at the closed end: {}; tube emptied (< {:.0}% left): {}",
+        show(obs.nose_arrival_time()),
+        100.0 * pipe_isph::observe::EMPTIED_FRACTION,
+        show(obs.emptying_time())
     );
     let m = summary::summarize(&history, &cfg);
     println!(

@@ -30,6 +30,9 @@ const ARRIVAL: f64 = 0.1;
 /// lets it jump when a thin film peels off the top wall, by up to about ½ d (isph-findings'
 /// stick-slip). A jump beyond one d in a step is liquid falling off a wall upstream of the nose.
 const NOSE_JUMP: f64 = 1.0;
+/// The tube counts as emptied once less than this fraction of its initial liquid is left
+/// (inviscid draining has no finite end: the last layer thins for ever).
+pub const EMPTIED_FRACTION: f64 = 0.05;
 
 /// Reusable grids for the cavity search; rebuilt after deserialisation, never allocated per step
 /// once sized.
@@ -63,6 +66,9 @@ pub struct Observer {
     history: Vec<(f64, f64)>,
     next_sample: f64,
     arrival: Option<f64>,
+    /// Liquid volume at the first reading (the full tube).
+    initial_volume: Option<f64>,
+    emptied: Option<f64>,
     #[serde(skip)]
     scratch: Scratch,
 }
@@ -91,6 +97,8 @@ impl Observer {
             history: Vec::new(),
             next_sample: 0.0,
             arrival: None,
+            initial_volume: None,
+            emptied: None,
             scratch: Scratch::default(),
         }
     }
@@ -155,6 +163,10 @@ impl Observer {
         if self.arrival.is_none() && front <= ARRIVAL * self.height {
             self.arrival = Some(time);
         }
+        let v0 = *self.initial_volume.get_or_insert(self.last.liquid_volume);
+        if self.emptied.is_none() && self.last.liquid_volume < EMPTIED_FRACTION * v0 {
+            self.emptied = Some(time);
+        }
     }
 
     /// The pipe fields of [`Outputs`] from the last reading; time, steps and particle count
@@ -171,6 +183,11 @@ impl Observer {
     /// When the nose first came within `ARRIVAL` d of the closed end.
     pub fn nose_arrival_time(&self) -> Option<f64> {
         self.arrival
+    }
+
+    /// When less than `EMPTIED_FRACTION` of the initial liquid was first left in the tube.
+    pub fn emptying_time(&self) -> Option<f64> {
+        self.emptied
     }
 
     fn record(&mut self, time: f64, front: f64) {
