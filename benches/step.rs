@@ -35,7 +35,9 @@ fn run(args: &[String]) {
     let mut a_samples = vec![];
     let l = ld * d;
     loop {
-        if let Err(e) = s.step() {
+        // ADV=1: land on the example's sampling instants (0.05 √(d/g)) as `examples/pipe.rs` does
+        let r = if std::env::var("ADV").is_ok() { s.advance_to(s.time() + 0.05 * tau).map(|_| 0.0) } else { s.step() };
+        if let Err(e) = r {
             println!("ERROR {e}");
             break;
         }
