@@ -221,6 +221,54 @@ fn snap(args: &[String]) {
     println!("LOOSE {loose} {:?}", o);
 }
 
+/// `nose <ppd> <L/d> <from> <to> <every>`: tables of the particles near the nose on the top wall
+/// while the nose is between from·L and to·L, every `every` steps.
+fn nose(args: &[String]) {
+    let ppd: u32 = args.first().and_then(|s| s.parse().ok()).unwrap_or(10);
+    let ld: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(10.0);
+    let from: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.6);
+    let to: f64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(0.5);
+    let every: u64 = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(60);
+    let (d, g, rho) = (0.05, 9.81, 1000.0);
+    let l = ld * d;
+    let mut s = Solver::new(pipe(ppd, ld, 0.0), Method { cfl: 0.2, threads: 1, ..Default::default() }).unwrap();
+    let dx = s.spacing();
+    let dy = s.particle_volume() / dx;
+    println!("dx {dx:.5} dy {dy:.5} rho g dy {:.1}", rho * g * dy);
+    let mut ptop_acc = vec![];
+    loop {
+        s.step().unwrap();
+        let o = s.outputs();
+        let xf = o.front_position;
+        if xf < to * l || o.time > 4.0 * ld * (d / g).sqrt() { break; }
+        if xf > from * l || o.steps % every != 0 { continue; }
+        let pp = s.particles();
+        let (divr, div) = s.last_step_fields();
+        let c = o.front_speed;
+        // mean pressure of particles in the top row (within dy of the wall) between xf-4d and xf-2d
+        let (mut sp, mut n) = (0.0, 0);
+        for i in 0..pp.x.len() {
+            if pp.x[i] > xf - 4.0 * d && pp.x[i] < xf - 2.0 * d && pp.y[i] > d - dy {
+                sp += pp.p[i] - rho * g * (d - pp.y[i]);
+                n += 1;
+            }
+        }
+        let ptop = sp / n.max(1) as f64;
+        let s_est = -(ptop + 0.5 * rho * c * c);
+        ptop_acc.push(s_est);
+        println!("t {:.4} step {} xf/d {:.3} Fr {:.3} pce {:.1} ptop(wall) {:.1} -rho c^2/2 {:.1} suction {:.1}", o.time, o.steps, xf / d, o.froude_number, o.closed_end_pressure, ptop, -0.5 * rho * c * c, s_est);
+        let mut idx: Vec<usize> = (0..pp.x.len()).filter(|&i| pp.x[i] > xf - 4.0 * dx && pp.x[i] < xf + 4.0 * dx && pp.y[i] > d - 3.6 * dy).collect();
+        idx.sort_by(|&a, &b| (pp.y[b] - pp.y[a]).signum().partial_cmp(&0.0).unwrap().then(pp.x[a].partial_cmp(&pp.x[b]).unwrap()));
+        idx.sort_by(|&a, &b| ((d - pp.y[a]) / dy).floor().partial_cmp(&((d - pp.y[b]) / dy).floor()).unwrap().then(pp.x[a].partial_cmp(&pp.x[b]).unwrap()));
+        for &i in &idx {
+            println!("   x-xf {:+6.2}dx depth {:5.2}dy u {:+.3} v {:+.3} u+c {:+.3} p {:+7.1} p-rho g depth {:+7.1} fs {} divr {:.2} div* {:+.3}",
+                (pp.x[i] - xf) / dx, (d - pp.y[i]) / dy, pp.u[i], pp.v[i], pp.u[i] + c, pp.p[i], pp.p[i] - rho * g * (d - pp.y[i]), pp.free_surface[i], divr[i], div[i]);
+        }
+    }
+    let m = ptop_acc.iter().sum::<f64>() / ptop_acc.len().max(1) as f64;
+    println!("mean suction {m:.1} Pa = {:.3} rho g dy", m / (rho * g * dy));
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).filter(|a| a != "--bench").collect();
     if args.first().map(|s| s == "snap").unwrap_or(false) {
@@ -229,6 +277,8 @@ fn main() {
         dbg(&args[1..]);
     } else if args.first().map(|s| s == "tank").unwrap_or(false) {
         tank(&args[1..]);
+    } else if args.first().map(|s| s == "nose").unwrap_or(false) {
+        nose(&args[1..]);
     } else if args.first().map(|s| s == "run").unwrap_or(false) {
         run(&args[1..]);
     } else {
