@@ -83,7 +83,7 @@ impl Solver {
             _ => None,
         };
         let fluid = Fluid { x: lat.x, y: lat.y, u: vec![0.0; n], v: vec![0.0; n], p: vec![0.0; n], fs: vec![0; n] };
-        let geometry = scene::geometry(&scene, hdx() * lat.dx, lat.dx, lat.dy);
+        let geometry = scene::geometry(&scene, H_OVER_DX * lat.dx, lat.dx, lat.dy);
         let pool = build_pool(method.threads)?;
         let mut s = Solver {
             st: State {
@@ -157,7 +157,7 @@ impl Solver {
         let g = scene::gravity(scene);
         let gmag = (g[0] * g[0] + g[1] * g[1]).sqrt();
         Params {
-            kernel: Wendland::new(hdx() * self.st.dx),
+            kernel: Wendland::new(H_OVER_DX * self.st.dx),
             dx: self.st.dx,
             dy: self.st.dy,
             volume: self.st.volume,
@@ -250,7 +250,7 @@ impl Solver {
                 if let Some(o) = self.st.observer.as_mut() {
                     o.set_valve_opening(opening);
                 }
-                self.geometry = scene::geometry(&self.st.scene, hdx() * self.st.dx, self.st.dx, self.st.dy);
+                self.geometry = scene::geometry(&self.st.scene, H_OVER_DX * self.st.dx, self.st.dx, self.st.dy);
             }
         }
         Ok(())
@@ -281,7 +281,8 @@ impl Solver {
         o
     }
 
-    /// ∇·r and the PPE source ∇·v* of every particle at the last step (diagnostics).
+    /// ∇·r (free-surface indicator) and the PPE source ∇·v* of every particle at the last step,
+    /// same order as `particles()` (diagnostics; empty before the first step).
     pub fn last_step_fields(&self) -> (&[f64], &[f64]) {
         (&self.stepper.last_divr, &self.stepper.last_div)
     }
@@ -330,7 +331,7 @@ impl Solver {
         let threads = self.st.method.threads;
         self.st = st;
         self.st.method.threads = threads;
-        self.geometry = scene::geometry(&self.st.scene, hdx() * self.st.dx, self.st.dx, self.st.dy);
+        self.geometry = scene::geometry(&self.st.scene, H_OVER_DX * self.st.dx, self.st.dx, self.st.dy);
         Ok(())
     }
 }
@@ -345,8 +346,4 @@ fn build_pool(threads: usize) -> Result<rayon::ThreadPool> {
 /// Largest particle speed (max is exact in any order).
 fn max_speed(f: &Fluid) -> f64 {
     f.u.iter().zip(&f.v).map(|(u, v)| (u * u + v * v).sqrt()).fold(0.0, f64::max)
-}
-
-fn hdx() -> f64 {
-    std::env::var("NOSE_H").ok().and_then(|v| v.parse().ok()).unwrap_or(H_OVER_DX)
 }

@@ -101,7 +101,8 @@ pub struct Stepper {
     gcy: Vec<f64>,
     flag: Vec<u8>,
     pub timings: Timings,
-    /// Per-particle ∇·r and PPE source ∇·v* of the last step (diagnostics).
+    /// ∇·r and the PPE source ∇·v* of every kept particle at the last step, in the order of
+    /// the fluid after the step (diagnostics only; not part of the state).
     pub last_divr: Vec<f64>,
     pub last_div: Vec<f64>,
 }
@@ -191,7 +192,7 @@ impl Stepper {
                     let nbs = cells.of(i);
                     *dr = op::div_r(nbs, vol);
                     let (inv, _lmin) = op::correction_inverse(nbs, vol);
-                    *f = (*dr < std::env::var("NOSE_DR").ok().and_then(|v| v.parse().ok()).unwrap_or(FREE_SURFACE_DIV_R)) as u8;
+                    *f = (*dr < FREE_SURFACE_DIV_R) as u8;
                     *m = inv;
                     let (mut sx, mut sy) = (0.0, 0.0);
                     for nb in nbs {
@@ -203,9 +204,7 @@ impl Stepper {
                     *gy = vol * sy;
                 });
         }
-        let mut pinned = false;
         if nf > 0 && !self.fs[..nf].iter().any(|&f| f != 0) {
-            pinned = true;
             // A closed, full container (e.g. the gate shut): pressure is fixed up to a
             // constant; pin p = 0 at the highest particle (lowest index among equals).
             let mut best = 0;
@@ -236,55 +235,6 @@ impl Stepper {
                 };
             });
         }
-        let wall_dist = |x: f64, y: f64| {
-            let mut m = f64::INFINITY;
-            for w in &geo.walls {
-                let (dn, t) = w.local(x, y);
-                if dn >= 0.0 && t >= w.lo && t <= w.hi {
-                    m = m.min(dn);
-                }
-            }
-            m
-        };
-        if let Ok(k) = std::env::var("NOSE_ADD") {
-            let k: f64 = k.parse().unwrap();
-            for i in 0..nf {
-                if self.fs[i] != 0 && split && wall_dist(fl.x[i], fl.y[i]) < prm.dy {
-                    self.dval[i] += k * rho * g[1].abs() * prm.dy;
-                }
-            }
-        }
-
-        // Ghost-fluid free surface (experiment NOSE_GF): for an unknown particle i and a
-        // Dirichlet neighbour j (or a ghost of one), the surface lies δ = dy/2 beyond j along
-        // its normal n_j; p̃ at j is interpolated linearly between p̃ᵢ and the surface value
-        // p̃_s = −p_h(x_s): p̃ⱼ = α p̃ᵢ + (1 − α) p̃_s, α = δ / (δ + (xⱼ − xᵢ)·nⱼ).
-        let gf = split && std::env::var("NOSE_GF").is_ok();
-        let gf_pair = {
-            let (ax, ay, gsrc, gkind, gcx, gcy) = (&self.ax, &self.ay, &self.gsrc, &self.gkind, &self.gcx, &self.gcy);
-            let half = 0.5 * prm.dy;
-            let fx = &fl.x;
-            let fy = &fl.y;
-            move |i: usize, j: usize| -> Option<(f64, f64)> {
-                let src = if j < nf { j } else { gsrc[j - nf] as usize };
-                let l = (gcx[src] * gcx[src] + gcy[src] * gcy[src]).sqrt();
-                if !(l > 0.0) {
-                    return None;
-                }
-                let (mut nx, mut ny) = (-gcx[src] / l, -gcy[src] / l);
-                if j >= nf {
-                    (nx, ny) = geo.mirror_velocity(gkind[j - nf] as usize, nx, ny);
-                }
-                let proj = (ax[j] - ax[i]) * nx + (ay[j] - ay[i]) * ny;
-                if !(proj > 0.0) {
-                    return None;
-                }
-                let alpha = half / (half + proj);
-                let (sx, sy) = (fx[src] - gcx[src] / l * half, fy[src] - gcy[src] / l * half);
-                let ps = -p_h(sx, sy);
-                Some((alpha, ps))
-            }
-        };
 
         // --- predictor: v* = vⁿ + g Δt, eq. (23) ------------------------------------------
         // (split: g Δt is carried by the hydrostatic part, v* − g Δt = vⁿ is what is
@@ -302,35 +252,13 @@ impl Stepper {
             self.av.push(gv);
         }
 
-        // Mirror free surface (experiment NOSE_MIR): every particle is an unknown; each
-        // free-surface particle j has a virtual air particle at xⱼ + dy nⱼ (its mirror across the
-        // surface, dy/2 beyond it) carrying p = −pⱼ, so p = 0 midway, on the surface; a
-        // free-surface row sees the virtuals of its free-surface neighbours (coefficient
-        // averaged over the pair: symmetric, diagonally dominant).
-        let mir = split && !pinned && std::env::var("NOSE_MIR").is_ok();
-        let mir_nodiv = std::env::var("NOSE_MIR").map(|v| v == "2").unwrap_or(false);
-        let mir_backed = std::env::var("NOSE_MIR").map(|v| v == "3").unwrap_or(false);
-        // which free-surface particles become unknowns: all, or (NOSE_MIR=3) those with a
-        // non-surface neighbour (backed by interior liquid; a sheet or droplet stays Dirichlet)
-        let mu: Vec<bool> = (0..nf)
-            .map(|i| {
-                mir && self.fs[i] != 0
-                    && (!mir_backed
-                        || self.cells.of(i).iter().any(|nb| {
-                            let j = nb.j as usize;
-                            let src = if j < nf { j } else { self.gsrc[j - nf] as usize };
-                            self.fs[src] == 0
-                        }))
-            })
-            .collect();
-
         // --- PPE source -----------------------------------------------------------------------
         grow(&mut self.div, nf);
         {
-            let (cells, au, av, minv, fs, mu) = (&self.cells, &self.au, &self.av, &self.minv, &self.fs, &mu);
+            let (cells, au, av, minv, fs) = (&self.cells, &self.au, &self.av, &self.minv, &self.fs);
             let corrected = prm.scheme == Scheme::Corrected;
             self.div[..nf].par_iter_mut().enumerate().with_min_len(256).for_each(|(i, d)| {
-                *d = if fs[i] != 0 && (!mu[i] || mir_nodiv) {
+                *d = if fs[i] != 0 {
                     0.0
                 } else {
                     let m = if corrected { Some(&minv[i]) } else { None };
@@ -339,43 +267,11 @@ impl Stepper {
             });
         }
 
-        if std::env::var("NOSE_NOSRC").is_ok() {
-            for i in 0..nf {
-                if self.fs[i] == 0 && wall_dist(fl.x[i], fl.y[i]) < prm.dy {
-                    let has_d = self.cells.of(i).iter().any(|nb| {
-                        let j = nb.j as usize;
-                        let src = if j < nf { j } else { self.gsrc[j - nf] as usize };
-                        self.fs[src] != 0
-                    });
-                    if has_d {
-                        self.div[i] = 0.0;
-                    }
-                }
-            }
-        }
-
-        // Ghost values of Dirichlet sources (experiment NOSE_GHOSTD): 0 = hydrostatic mirror
-        // (p̃ copied), 1 = plain mirror of the total pressure, 4 = odd mirror about p = 0 on the
-        // wall for sources within dy of the wall.
-        let ghostd: u32 = std::env::var("NOSE_GHOSTD").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
-        let gval: Vec<f64> = (0..ng)
-            .map(|gi| {
-                let s = self.gsrc[gi] as usize;
-                let (xs, ys, xg, yg) = (fl.x[s], fl.y[s], self.ax[nf + gi], self.ay[nf + gi]);
-                let pt = self.dval[s] + p_h(xs, ys);
-                match ghostd {
-                    1 => pt - p_h(xg, yg),
-                    4 if 0.5 * ((xg - xs).powi(2) + (yg - ys).powi(2)).sqrt() < prm.dy => -pt - p_h(xg, yg),
-                    _ => self.dval[s],
-                }
-            })
-            .collect();
-
         // --- assemble ---------------------------------------------------------------------------
         grow(&mut self.unknown, nf);
         self.row_of.clear();
         for i in 0..nf {
-            if self.fs[i] == 0 || mu[i] {
+            if self.fs[i] == 0 {
                 self.unknown[i] = self.row_of.len() as u32;
                 self.row_of.push(i as u32);
             } else {
@@ -386,32 +282,12 @@ impl Stepper {
         self.ppe.resize(nu);
         {
             let (cells, unknown, gsrc, div, row_of, dval) = (&self.cells, &self.unknown, &self.gsrc, &self.div, &self.row_of, &self.dval);
-            let gf_pair = &gf_pair;
-            let gval = &gval;
-            let mu = &mu;
-            let mir_ng = std::env::var("NOSE_MIRNG").is_ok();
             let ppe = &mut self.ppe;
             let stride = crate::sph::neighbours::MAX_NEIGHBOURS;
             let src_coef = -rho / dt;
             let (diag, rhs, sol, count) = (SharedMut(ppe.diag.as_mut_ptr()), SharedMut(ppe.rhs.as_mut_ptr()), SharedMut(ppe.sol.as_mut_ptr()), SharedMut(ppe.count.as_mut_ptr()));
             let (cols, vals) = (SharedMut(ppe.cols.as_mut_ptr()), SharedMut(ppe.vals.as_mut_ptr()));
             let p_old = &fl.p;
-            let (ax, ay, gkind, fsf, gcx, gcy) = (&self.ax, &self.ay, &self.gkind, &self.fs, &self.gcx, &self.gcy);
-            let dyv = prm.dy;
-            let normal = move |s: usize| {
-                let l = (gcx[s] * gcx[s] + gcy[s] * gcy[s]).sqrt();
-                if l > 0.0 { (-gcx[s] / l, -gcy[s] / l) } else { (0.0, 0.0) }
-            };
-            // mirror of a point for ghost kind `kind`
-            let mirror_pt = move |kind: usize, x: f64, y: f64| {
-                let nw = geo.walls.len();
-                if kind < 2 * nw {
-                    geo.walls[kind / 2].mirror(x, y)
-                } else {
-                    let c = &geo.corners[kind - 2 * nw];
-                    (2.0 * geo.walls[c.a].c - x, 2.0 * geo.walls[c.b].c - y)
-                }
-            };
             (0..nu).into_par_iter().with_min_len(256).for_each(|r| {
                 let i = row_of[r] as usize;
                 let mut dg = 0.0;
@@ -424,20 +300,11 @@ impl Stepper {
                     if src == i {
                         continue; // p̃ᵢ − p̃ᵢ of its own ghost
                     }
+                    dg += c;
                     let col = unknown[src];
                     if col == NONE {
-                        match if gf { gf_pair(i, j) } else { None } {
-                            Some((alpha, ps)) => {
-                                dg += c * (1.0 - alpha);
-                                b += c * (1.0 - alpha) * ps;
-                            }
-                            None => {
-                                dg += c;
-                                b += c * if j < nf { dval[src] } else { gval[j - nf] }; // a Dirichlet neighbour (or its ghost)
-                            }
-                        }
+                        b += c * dval[src]; // a Dirichlet neighbour (or its ghost)
                     } else {
-                        dg += c;
                         // SAFETY: row r owns slots r*stride..r*stride+stride; m < stride since
                         // a row has at most MAX_NEIGHBOURS neighbours.
                         unsafe {
@@ -445,76 +312,6 @@ impl Stepper {
                             vals.write(r * stride + m, -c);
                         }
                         m += 1;
-                    }
-                }
-                if mu[i] {
-                    let (nix, niy) = normal(i);
-                    let (xi, yi) = (fl.x[i], fl.y[i]);
-                    // own virtual: c (p̃ᵢ − p̃ᵢ') with p̃ᵢ' = −p̃ᵢ − p_h(xᵢ) − p_h(xᵢ')
-                    let (vx, vy) = (xi + dyv * nix, yi + dyv * niy);
-                    let c0 = -2.0 * vol * k.f(dyv);
-                    dg += 2.0 * c0;
-                    b -= c0 * (p_h(xi, yi) + p_h(vx, vy));
-                    for nb in cells.of(i) {
-                        let j = nb.j as usize;
-                        let src = if j < nf { j } else { gsrc[j - nf] as usize };
-                        if fsf[src] == 0 {
-                            continue;
-                        }
-                        // base position of j and its normal; mirror of i for the same kind
-                        let (mut nsx, mut nsy) = normal(src);
-                        let (mut nix2, mut niy2) = (nix, niy);
-                        let (xim, yim) = if j < nf {
-                            (xi, yi)
-                        } else {
-                            let kind = gkind[j - nf] as usize;
-                            (nsx, nsy) = geo.mirror_velocity(kind, nsx, nsy);
-                            (nix2, niy2) = geo.mirror_velocity(kind, nix, niy);
-                            mirror_pt(kind, xi, yi)
-                        };
-                        if (src == i && j < nf) || (mir_ng && j >= nf) {
-                            continue;
-                        }
-                        let (bx, by) = (ax[j], ay[j]);
-                        let (vx, vy) = (bx + dyv * nsx, by + dyv * nsy);
-                        let r1 = ((xi - vx).powi(2) + (yi - vy).powi(2)).sqrt();
-                        // the pair's counterpart: source seen from i's virtual (mirrored alike)
-                        let (wx, wy) = (xim + dyv * nix2, yim + dyv * niy2);
-                        let (sx0, sy0) = (fl.x[src], fl.y[src]);
-                        let r2 = if j < nf {
-                            ((sx0 - wx).powi(2) + (sy0 - wy).powi(2)).sqrt()
-                        } else {
-                            ((sx0 - wx).powi(2) + (sy0 - wy).powi(2)).sqrt()
-                        };
-                        let c = -vol * (k.f(r1) + k.f(r2));
-                        if c == 0.0 {
-                            continue;
-                        }
-                        dg += c;
-                        if unknown[src] == NONE {
-                            // a Dirichlet source: its virtual is known, p̃_v = −p̃_b − p_h(b) − p_h(v)
-                            let pb = if j < nf { dval[src] } else { gval[j - nf] };
-                            b += c * (-pb - p_h(bx, by) - p_h(vx, vy));
-                            continue;
-                        }
-                        b -= c * (p_h(bx, by) + p_h(vx, vy));
-                        if src == i {
-                            dg += c;
-                        } else {
-                            let col = unknown[src];
-                            let mut found = false;
-                            for q in 0..m {
-                                unsafe {
-                                    if *cols.0.add(r * stride + q) == col {
-                                        *vals.0.add(r * stride + q) += c;
-                                        found = true;
-                                        break;
-                                    }
-                                }
-                            }
-                            debug_assert!(found);
-                            let _ = found;
-                        }
                     }
                 }
                 unsafe {
@@ -528,85 +325,44 @@ impl Stepper {
         let t2 = Instant::now();
 
         // --- solve ----------------------------------------------------------------------------
-        let fm_passes: usize = if split { std::env::var("NOSE_FM").ok().and_then(|v| v.parse().ok()).unwrap_or(0) } else { 0 };
-        let rhs0: Vec<f64> = if fm_passes > 0 { self.ppe.rhs[..nu].to_vec() } else { Vec::new() };
-        let mom: Vec<[f64; 2]> = if fm_passes > 0 {
-            (0..nu)
-                .map(|r| {
-                    let i = self.row_of[r] as usize;
-                    let (mut mx, mut my) = (0.0, 0.0);
-                    for nb in self.cells.of(i) {
-                        let j = nb.j as usize;
-                        let src = if j < nf { j } else { self.gsrc[j - nf] as usize };
-                        if src == i {
-                            continue;
-                        }
-                        let c = op::brookshaw_coefficient(nb, vol);
-                        mx -= c * nb.rx;
-                        my -= c * nb.ry;
-                    }
-                    [mx, my]
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
-        let mut pass = 0;
-        let stats = loop {
-            let stats: SolveStats = match prm.ppe_solver {
-                PpeSolver::JacobiCg => {
-                    let max_iter = 20_000usize.max(4 * (nu as f64).sqrt() as usize);
-                    self.ppe.solve_cg(prm.tolerance, max_iter)
+        let stats: SolveStats = match prm.ppe_solver {
+            PpeSolver::JacobiCg => {
+                let max_iter = 20_000usize.max(4 * (nu as f64).sqrt() as usize);
+                self.ppe.solve_cg(prm.tolerance, max_iter)
+            }
+            PpeSolver::Cholesky => match self.direct.solve(&mut self.ppe) {
+                Ok(()) => {
+                    let rr = self.ppe.relative_residual();
+                    SolveStats { iterations: 1, relative_residual: rr, converged: rr <= prm.tolerance }
                 }
-                PpeSolver::Cholesky => match self.direct.solve(&mut self.ppe) {
-                    Ok(()) => {
-                        let rr = self.ppe.relative_residual();
-                        SolveStats { iterations: 1, relative_residual: rr, converged: rr <= prm.tolerance }
-                    }
-                    Err(_) => SolveStats { iterations: 0, relative_residual: f64::INFINITY, converged: false },
-                },
-            };
-            if !stats.converged {
-                return Err(Error::SolverFailed { step, time, iterations: stats.iterations, relative_residual: stats.relative_residual });
-            }
-            if !stats.converged {
-                return Err(Error::SolverFailed { step, time, iterations: stats.iterations, relative_residual: stats.relative_residual });
-            }
-            // pressures of all particles
-            grow(&mut self.np, nf);
-            self.ap.clear();
-            for i in 0..nf {
-                let u = self.unknown[i];
-                self.ap.push(if u == NONE { self.dval[i] } else { self.ppe.sol[u as usize] });
-            }
-            for gi in 0..ng {
-                let s = self.gsrc[gi] as usize;
-                let v = if self.unknown[s] == NONE { gval[gi] } else { self.ap[s] };
-                self.ap.push(v);
-            }
-            debug_assert_eq!(self.ap.len(), nt);
-            if pass >= fm_passes {
-                break stats;
-            }
-            pass += 1;
-            for r in 0..nu {
-                let i = self.row_of[r] as usize;
-                let gs = op::gradient_sum(self.cells.of(i), vol, self.ap[i], |j| self.ap[j]);
-                let gp = op::apply(&self.minv[i], gs);
-                self.ppe.rhs[r] = rhs0[r] - (mom[r][0] * gp[0] + mom[r][1] * gp[1]);
-            }
+                Err(_) => SolveStats { iterations: 0, relative_residual: f64::INFINITY, converged: false },
+            },
         };
+        if !stats.converged {
+            return Err(Error::SolverFailed { step, time, iterations: stats.iterations, relative_residual: stats.relative_residual });
+        }
         let t3 = Instant::now();
+
+        // pressures of all particles
+        grow(&mut self.np, nf);
+        self.ap.clear();
+        for i in 0..nf {
+            let u = self.unknown[i];
+            self.ap.push(if u == NONE { self.dval[i] } else { self.ppe.sol[u as usize] });
+        }
+        for gi in 0..ng {
+            let s = self.gsrc[gi] as usize;
+            let v = self.ap[s];
+            self.ap.push(v);
+        }
+        debug_assert_eq!(self.ap.len(), nt);
 
         // --- corrector, eq. (29)-(31) ------------------------------------------------------
         for v in [&mut self.nx, &mut self.ny, &mut self.nu, &mut self.nv] {
             grow(v, nf);
         }
         {
-            let (cells, ap, au, av, minv, unknown, gsrc) = (&self.cells, &self.ap, &self.au, &self.av, &self.minv, &self.unknown, &self.gsrc);
-            let gf_pair = &gf_pair;
-            let fsplain = std::env::var("NOSE_FSPLAIN").is_ok();
-            let self_fs = &self.fs;
+            let (cells, ap, au, av, minv) = (&self.cells, &self.ap, &self.au, &self.av, &self.minv);
             let c = dt / rho;
             self.nx[..nf]
                 .par_iter_mut()
@@ -615,92 +371,13 @@ impl Stepper {
                 .enumerate()
                 .with_min_len(256)
                 .for_each(|(i, ((x, y), (u, v)))| {
-                    let gs = if gf && unknown[i] != NONE {
-                        let (mut gx, mut gy) = (0.0, 0.0);
-                        for nb in cells.of(i) {
-                            let j = nb.j as usize;
-                            let src = if j < nf { j } else { gsrc[j - nf] as usize };
-                            let pj = if unknown[src] == NONE {
-                                match gf_pair(i, j) {
-                                    Some((alpha, ps)) => alpha * ap[i] + (1.0 - alpha) * ps,
-                                    None => ap[j],
-                                }
-                            } else {
-                                ap[j]
-                            };
-                            let df = pj - ap[i];
-                            gx += df * nb.f * nb.rx;
-                            gy += df * nb.f * nb.ry;
-                        }
-                        [vol * gx, vol * gy]
-                    } else {
-                        op::gradient_sum(cells.of(i), vol, ap[i], |j| ap[j])
-                    };
-                    let gp = if fsplain && self_fs[i] != 0 { gs } else { op::apply(&minv[i], gs) };
+                    let gs = op::gradient_sum(cells.of(i), vol, ap[i], |j| ap[j]);
+                    let gp = op::apply(&minv[i], gs);
                     *u = au[i] - c * gp[0];
                     *v = av[i] - c * gp[1];
                     *x = fl.x[i] + *u * dt;
                     *y = fl.y[i] + *v * dt;
                 });
-        }
-
-        // Iterated projection (experiment NOSE_IT=k): the approximate projection (Brookshaw
-        // Laplacian ≠ divergence of the corrected gradient) leaves a residual ∇·vⁿ⁺¹ at the
-        // unknown particles; project it out again with the same matrix (δp = 0 on the
-        // Dirichlet particles), k times.
-        let iters: usize = std::env::var("NOSE_IT").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
-        for _ in 0..iters {
-            let mut tu: Vec<f64> = self.nu[..nf].to_vec();
-            let mut tv: Vec<f64> = self.nv[..nf].to_vec();
-            for gi in 0..ng {
-                let s = self.gsrc[gi] as usize;
-                let (gu, gv) = geo.mirror_velocity(self.gkind[gi] as usize, self.nu[s], self.nv[s]);
-                tu.push(gu);
-                tv.push(gv);
-            }
-            let corrected = prm.scheme == Scheme::Corrected;
-            for r in 0..nu {
-                let i = self.row_of[r] as usize;
-                let m = if corrected { Some(&self.minv[i]) } else { None };
-                let dv = op::divergence(self.cells.of(i), vol, tu[i], tv[i], &tu, &tv, m);
-                self.ppe.rhs[r] = -rho / dt * dv;
-            }
-            match prm.ppe_solver {
-                PpeSolver::JacobiCg => {
-                    self.ppe.sol[..nu].iter_mut().for_each(|x| *x = 0.0);
-                    let _ = self.ppe.solve_cg(prm.tolerance, 20_000);
-                }
-                PpeSolver::Cholesky => {
-                    let _ = self.direct.solve(&mut self.ppe);
-                }
-            }
-            let mut dp = vec![0.0; nt];
-            for i in 0..nf {
-                let u = self.unknown[i];
-                if u != NONE {
-                    dp[i] = self.ppe.sol[u as usize];
-                }
-            }
-            for gi in 0..ng {
-                dp[nf + gi] = dp[self.gsrc[gi] as usize];
-            }
-            let c = dt / rho;
-            for i in 0..nf {
-                let gs = op::gradient_sum(self.cells.of(i), vol, dp[i], |j| dp[j]);
-                let gp = op::apply(&self.minv[i], gs);
-                self.nu[i] -= c * gp[0];
-                self.nv[i] -= c * gp[1];
-                self.ap[i] += dp[i];
-            }
-            for gi in 0..ng {
-                self.ap[nf + gi] += dp[nf + gi];
-            }
-        }
-        if iters > 0 {
-            for i in 0..nf {
-                self.nx[i] = fl.x[i] + self.nu[i] * dt;
-                self.ny[i] = fl.y[i] + self.nv[i] * dt;
-            }
         }
 
         // --- shifting (Lind et al. 2012). Only the free-surface particles lose the component
@@ -715,24 +392,9 @@ impl Stepper {
             let (cells, fs, gcx, gcy) = (&self.cells, &self.fs, &self.gcx, &self.gcy);
             let (h, dx) = (k.h, prm.dx);
             let (nu_, nv_) = (&self.nu, &self.nv);
-            let taylor = std::env::var("NOSE_TAYLOR").is_ok();
-            let (mut tu, mut tv) = (Vec::new(), Vec::new());
-            if taylor {
-                tu.extend_from_slice(&self.nu[..nf]);
-                tv.extend_from_slice(&self.nv[..nf]);
-                for gi in 0..ng {
-                    let s = self.gsrc[gi] as usize;
-                    let (gu, gv) = geo.mirror_velocity(self.gkind[gi] as usize, self.nu[s], self.nv[s]);
-                    tu.push(gu);
-                    tv.push(gv);
-                }
-            }
-            let (tu, tv, minv) = (&tu, &tv, &self.minv);
-            let mut du = vec![[0.0f64; 2]; if taylor { nf } else { 0 }];
-            let dus = SharedMut(du.as_mut_ptr());
             self.nx[..nf].par_iter_mut().zip(self.ny[..nf].par_iter_mut()).enumerate().with_min_len(256).for_each(|(i, (x, y))| {
                 let speed = (nu_[i] * nu_[i] + nv_[i] * nv_[i]).sqrt();
-                let dcoef = std::env::var("NOSE_SA").ok().and_then(|v| v.parse().ok()).unwrap_or(SHIFT_A) * h * speed * dt;
+                let dcoef = SHIFT_A * h * speed * dt;
                 if dcoef == 0.0 {
                     return;
                 }
@@ -782,19 +444,7 @@ impl Stepper {
                 }
                 *x += sx;
                 *y += sy;
-                if taylor {
-                    let nbs = cells.of(i);
-                    let gu = op::apply(&minv[i], op::gradient_sum(nbs, vol, tu[i], |j| tu[j]));
-                    let gv = op::apply(&minv[i], op::gradient_sum(nbs, vol, tv[i], |j| tv[j]));
-                    unsafe { dus.write(i, [sx * gu[0] + sy * gu[1], sx * gv[0] + sy * gv[1]]) };
-                }
             });
-            if taylor {
-                for i in 0..nf {
-                    self.nu[i] += du[i][0];
-                    self.nv[i] += du[i][1];
-                }
-            }
         }
 
         // --- walls: reflect a particle that crossed one by less than dx; more is divergence --
