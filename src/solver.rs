@@ -295,6 +295,12 @@ impl Solver {
         o
     }
 
+    /// ∇·r (free-surface indicator) and the PPE source ∇·v* of every particle at the last step,
+    /// same order as `particles()` (diagnostics; empty before the first step).
+    pub fn last_step_fields(&self) -> (&[f64], &[f64]) {
+        (&self.stepper.last_divr, &self.stepper.last_div)
+    }
+
     pub fn particles(&self) -> Particles<'_> {
         let f = &self.st.fluid;
         Particles { x: &f.x, y: &f.y, u: &f.u, v: &f.v, p: &f.p, free_surface: &f.fs }

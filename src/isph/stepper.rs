@@ -101,6 +101,10 @@ pub struct Stepper {
     gcy: Vec<f64>,
     flag: Vec<u8>,
     pub timings: Timings,
+    /// ∇·r and the PPE source ∇·v* of every kept particle at the last step, in the order of
+    /// the fluid after the step (diagnostics only; not part of the state).
+    pub last_divr: Vec<f64>,
+    pub last_div: Vec<f64>,
 }
 
 const NONE: u32 = u32::MAX;
@@ -509,6 +513,14 @@ impl Stepper {
         }
         let wall_corrections = self.flag[..nf].iter().filter(|&&f| f != 0).count() as u64;
         accept(&self.nx[..nf], &self.ny[..nf], &self.nu[..nf], &self.nv[..nf]).map_err(diverged)?;
+        self.last_divr.clear();
+        self.last_div.clear();
+        for i in 0..nf {
+            if geo.keeps(self.nx[i], self.ny[i]) {
+                self.last_divr.push(self.divr[i]);
+                self.last_div.push(self.div[i]);
+            }
+        }
 
         // --- commit, removing particles that left the region ---------------------------------
         let mut m = 0;
