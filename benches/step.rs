@@ -27,6 +27,10 @@ fn run(args: &[String]) {
     let tau = (d / g).sqrt();
     let mut s = Solver::new(scene, method).expect("config");
     if std::env::var("CG").is_ok() { s.set_ppe_solver(pipe_isph::solver::PpeSolver::JacobiCg); }
+    if let Some(sv) = std::env::var("SOLVERS").ok().and_then(|_| solvers().first().copied()) {
+        println!("solver {sv:?}");
+        s.set_ppe_solver(sv);
+    }
     println!("particles {} dx {:.5}", s.particles().x.len(), s.spacing());
     let wall = Instant::now();
     let t_max = 4.0 * ld * tau;
@@ -91,31 +95,43 @@ fn run(args: &[String]) {
     );
 }
 
-fn bench() {
-    use pipe_isph::solver::PpeSolver;
-    println!("| particles | solver | threads | steps | ms/step | neighbours | assembly | solve | update | CG it | us/particle-step |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
-    for (ppd, ld) in [(20u32, 22.0), (40, 22.0), (80, 22.0)] {
-        for solver in [PpeSolver::Cholesky, PpeSolver::JacobiCg] {
-            for threads in [1usize, 2] {
+/// Solvers of a comma-separated env list (SOLVERS=Cholesky,IcCg), all of them by default.
+fn solvers() -> Vec<pipe_isph::solver::PpeSolver> {
+    use pipe_isph::solver::PpeSolver::*;
+    let all = [Cholesky, JacobiCg, IcCg, TwoLevelCg];
+    match std::env::var("SOLVERS") {
+        Ok(v) => v.split(',').filter_map(|n| all.iter().find(|s| format!("{s:?}") == n).copied()).collect(),
+        Err(_) => all.to_vec(),
+    }
+}
+
+fn env_list<T: std::str::FromStr>(name: &str, default: &[T]) -> Vec<T>
+where
+    T: Clone,
+{
+    match std::env::var(name) {
+        Ok(v) => v.split(',').filter_map(|x| x.parse().ok()).collect(),
+        Err(_) => default.to_vec(),
+    }
+}
+
+/// Time `steps` steps of every solver × thread count from the same saved state (the state is
+/// restored before each row; the solver and the thread count do not change the state format).
+fn table(s0: &Solver, scene: &SceneConfig, steps_of: impl Fn(pipe_isph::solver::PpeSolver) -> usize) {
+    let saved = s0.save_state();
+    let n = s0.particles().x.len();
+    let reps: usize = std::env::var("REPS").ok().and_then(|v| v.parse().ok()).unwrap_or(1);
+    for _ in 0..reps {
+        for solver in solvers() {
+            for threads in env_list("THREADS", &[1usize, 2]) {
                 let method = Method { threads, cfl: 0.2, ..Default::default() };
-                let mut s = Solver::new(pipe(ppd, ld, 0.0), method).unwrap();
+                let mut s = Solver::new(scene.clone(), method).unwrap();
+                s.restore_state(&saved).unwrap();
                 s.set_ppe_solver(solver);
-                let n = s.particles().x.len();
-                // past the start-up transient: the first steps after the opening
-                let warm = 5;
-                for _ in 0..warm {
-                    s.step().unwrap();
-                }
-                let steps = match (ppd, solver) {
-                    (80, PpeSolver::JacobiCg) => 3,
-                    (80, _) => 5,
-                    (40, _) => 10,
-                    _ => 30,
-                };
-                let (mut tn, mut ta, mut ts, mut tu, mut it) = (0.0, 0.0, 0.0, 0.0, 0);
+                let steps = steps_of(solver);
+                let (mut tn, mut ta, mut ts, mut tu, mut it, mut it0, mut it1) = (0.0, 0.0, 0.0, 0.0, 0, 0, 0);
                 let w = Instant::now();
-                for _ in 0..steps {
+                for k in 0..steps {
                     s.step().unwrap();
                     let t = s.diagnostics().timings;
                     tn += t.neighbours;
@@ -123,16 +139,65 @@ fn bench() {
                     ts += t.solve;
                     tu += t.update;
                     it += t.iterations;
+                    if k == 0 { it0 = t.iterations; }
+                    it1 = t.iterations;
                 }
                 let total = w.elapsed().as_secs_f64() / steps as f64;
                 let k = 1e3 / steps as f64;
                 println!(
-                    "| {n} | {solver:?} | {threads} | {steps} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} | {:.2} |",
-                    total * 1e3, tn * k, ta * k, ts * k, tu * k, it / steps, total * 1e6 / n as f64
+                    "| {n} | {solver:?} | {threads} | {steps} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} ({}–{}) | {:.2} |",
+                    total * 1e3, tn * k, ta * k, ts * k, tu * k, it / steps, it0, it1, total * 1e6 / n as f64
                 );
             }
         }
     }
+}
+
+fn header() {
+    println!("| particles | solver | threads | steps | ms/step | neighbours | assembly | solve | update | CG it mean (first–last) | us/particle-step |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+}
+
+/// `bench`: 5 steps after the opening (a fresh start, the hardest stretch for CG).
+fn bench() {
+    use pipe_isph::solver::PpeSolver;
+    header();
+    for ppd in env_list("SIZES", &[20u32, 40, 80]) {
+        let scene = pipe(ppd, 22.0, 0.0);
+        let mut s = Solver::new(scene.clone(), Method { cfl: 0.2, ..Default::default() }).unwrap();
+        for _ in 0..5 {
+            s.step().unwrap();
+        }
+        table(&s, &scene, |solver| match (ppd, solver) {
+            (80, PpeSolver::JacobiCg) => 3,
+            (80, _) => 5,
+            (40, _) => 10,
+            _ => 30,
+        });
+    }
+}
+
+/// `at T [ppd] [steps]`: the default scene (L/d 20) advanced to time T with the default solver,
+/// then every solver from that state (the steady stretch of the emptying).
+fn at(args: &[String]) {
+    let t: f64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(1.0);
+    let ppd: u32 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(20);
+    let steps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(30);
+    let scene = pipe(ppd, 20.0, 0.0);
+    let mut s = Solver::new(scene.clone(), Method { cfl: 0.2, ..Default::default() }).unwrap();
+    let w = Instant::now();
+    // a cache of the advanced state (the same state whatever produced it: bit-identical runs)
+    let cache = std::env::temp_dir().join(format!("pipe_isph_at_{t}_{ppd}.state"));
+    match std::fs::read(&cache) {
+        Ok(b) if s.restore_state(&b).is_ok() => {}
+        _ => {
+            s.advance_to(t).unwrap();
+            let _ = std::fs::write(&cache, s.save_state());
+        }
+    }
+    println!("advanced to t = {t} s ({} steps, {} particles) in {:.1} s", s.outputs().steps, s.particles().x.len(), w.elapsed().as_secs_f64());
+    header();
+    table(&s, &scene, |_| steps);
 }
 
 fn tank(args: &[String]) {
@@ -229,6 +294,8 @@ fn main() {
         dbg(&args[1..]);
     } else if args.first().map(|s| s == "tank").unwrap_or(false) {
         tank(&args[1..]);
+    } else if args.first().map(|s| s == "at").unwrap_or(false) {
+        at(&args[1..]);
     } else if args.first().map(|s| s == "run").unwrap_or(false) {
         run(&args[1..]);
     } else {

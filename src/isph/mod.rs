@@ -22,4 +22,9 @@ pub enum PpeSolver {
     /// faer sparse LLᵀ with AMD ordering, sequential; its residual is checked.
     #[default]
     Cholesky,
+    /// IC(0)-preconditioned CG, warm-started from the last pressure (sequential sweeps).
+    IcCg,
+    /// Two-level preconditioned CG (hybrid Gauss-Seidel + aggregated coarse level solved
+    /// exactly), warm-started from the last pressure.
+    TwoLevelCg,
 }
