@@ -3,7 +3,27 @@
 //! the pipe from opening until the nose reaches the closed end, with progress, Fr and h/d.
 
 use pipe_isph::{Method, PipeConfig, SceneConfig, Scheme, Solver};
+use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
 use std::time::Instant;
+
+/// Counts heap allocations (the allocs/step column: the time loop should allocate nothing).
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+unsafe impl std::alloc::GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: std::alloc::Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Relaxed);
+        std::alloc::System.alloc(l)
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: std::alloc::Layout) {
+        std::alloc::System.dealloc(p, l)
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: std::alloc::Layout, n: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Relaxed);
+        std::alloc::System.realloc(p, l, n)
+    }
+}
+#[global_allocator]
+static GLOBAL: Counting = Counting;
 
 fn pipe(ppd: u32, ld: f64, theta: f64) -> SceneConfig {
     let d = 0.05;
@@ -98,7 +118,7 @@ fn run(args: &[String]) {
 /// Solvers of a comma-separated env list (SOLVERS=Cholesky,IcCg), all of them by default.
 fn solvers() -> Vec<pipe_isph::solver::PpeSolver> {
     use pipe_isph::solver::PpeSolver::*;
-    let all = [Cholesky, JacobiCg, IcCg, TwoLevelCg];
+    let all = [TwoLevelCg, Cholesky, JacobiCg];
     match std::env::var("SOLVERS") {
         Ok(v) => v.split(',').filter_map(|n| all.iter().find(|s| format!("{s:?}") == n).copied()).collect(),
         Err(_) => all.to_vec(),
@@ -130,6 +150,11 @@ fn table(s0: &Solver, scene: &SceneConfig, steps_of: impl Fn(pipe_isph::solver::
                 s.set_ppe_solver(solver);
                 let steps = steps_of(solver);
                 let (mut tn, mut ta, mut ts, mut tu, mut it, mut it0, mut it1) = (0.0, 0.0, 0.0, 0.0, 0, 0, 0);
+                // steps to grow the buffers of this solver (grow-only, amortised), not timed
+                for _ in 0..3 {
+                    s.step().unwrap();
+                }
+                let a0 = ALLOCS.load(Relaxed);
                 let w = Instant::now();
                 for k in 0..steps {
                     s.step().unwrap();
@@ -143,9 +168,10 @@ fn table(s0: &Solver, scene: &SceneConfig, steps_of: impl Fn(pipe_isph::solver::
                     it1 = t.iterations;
                 }
                 let total = w.elapsed().as_secs_f64() / steps as f64;
+                let allocs = ALLOCS.load(Relaxed) - a0;
                 let k = 1e3 / steps as f64;
                 println!(
-                    "| {n} | {solver:?} | {threads} | {steps} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} ({}–{}) | {:.2} |",
+                    "| {n} | {solver:?} | {threads} | {steps} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} ({}–{}) | {:.2} | {allocs} |",
                     total * 1e3, tn * k, ta * k, ts * k, tu * k, it / steps, it0, it1, total * 1e6 / n as f64
                 );
             }
@@ -154,8 +180,8 @@ fn table(s0: &Solver, scene: &SceneConfig, steps_of: impl Fn(pipe_isph::solver::
 }
 
 fn header() {
-    println!("| particles | solver | threads | steps | ms/step | neighbours | assembly | solve | update | CG it mean (first–last) | us/particle-step |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| particles | solver | threads | steps | ms/step | neighbours | assembly | solve | update | CG it mean (first–last) | µs/particle-step | allocations |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
 }
 
 /// `bench`: 5 steps after the opening (a fresh start, the hardest stretch for CG).

@@ -15,16 +15,17 @@ pub const SHIFT_A: f64 = 2.0;
 pub const SHIFT_MAX: f64 = 0.2;
 
 /// How the pressure Poisson system is solved (see docs/performance.md for the measurement).
+/// All of them reach the relative residual `solver_tolerance` or fail the step with
+/// `Error::SolverFailed`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum PpeSolver {
     /// Jacobi-preconditioned CG, warm-started from the last pressure, parallel.
     JacobiCg,
     /// faer sparse LLᵀ with AMD ordering, sequential; its residual is checked.
-    #[default]
     Cholesky,
-    /// IC(0)-preconditioned CG, warm-started from the last pressure (sequential sweeps).
-    IcCg,
-    /// Two-level preconditioned CG (hybrid Gauss-Seidel + aggregated coarse level solved
-    /// exactly), warm-started from the last pressure.
+    /// CG warm-started from the last pressure, preconditioned by a two-level cycle (damped
+    /// Jacobi around an exact solve on the unknowns aggregated by cells of 2 dx), parallel;
+    /// convergence confirmed on the true residual.
+    #[default]
     TwoLevelCg,
 }

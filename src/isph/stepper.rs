@@ -1,7 +1,7 @@
 //! predictor → PPE → corrector → move → shift, for fluid particles 0..n and wall ghosts
 //! regenerated every step. Every parallel loop writes only its own particle's result.
 
-use super::ppe::{Direct, Ppe, Precond, SolveStats};
+use super::ppe::{Direct, Ppe, SolveStats, AGGREGATE_CELLS_DX, JACOBI_WEIGHT};
 use super::PpeSolver;
 use super::{FREE_SURFACE_DIV_R, SHIFT_A, SHIFT_MAX};
 use crate::config::Scheme;
@@ -326,10 +326,6 @@ impl Stepper {
                 let max_iter = 20_000usize.max(4 * (nu as f64).sqrt() as usize);
                 self.ppe.solve_cg(prm.tolerance, max_iter)
             }
-            PpeSolver::IcCg => {
-                let max_iter = 20_000usize.max(4 * (nu as f64).sqrt() as usize);
-                self.ppe.solve_pcg(Precond::Ic0, prm.tolerance, max_iter)
-            }
             PpeSolver::TwoLevelCg => {
                 let max_iter = 20_000usize.max(4 * (nu as f64).sqrt() as usize);
                 let ppe = &mut self.ppe;
@@ -337,9 +333,7 @@ impl Stepper {
                 ppe.py.clear();
                 ppe.px.extend(self.row_of.iter().map(|&i| fl.x[i as usize]));
                 ppe.py.extend(self.row_of.iter().map(|&i| fl.y[i as usize]));
-                let f: f64 = std::env::var("PPE_CELLS").ok().and_then(|v| v.parse().ok()).unwrap_or(2.0);
-                let omega: f64 = std::env::var("PPE_OMEGA").ok().and_then(|v| v.parse().ok()).unwrap_or(0.8);
-                ppe.solve_two_level(f * prm.dx, omega, prm.tolerance, max_iter)
+                ppe.solve_two_level(AGGREGATE_CELLS_DX * prm.dx, JACOBI_WEIGHT, prm.tolerance, max_iter)
             }
             PpeSolver::Cholesky => match self.direct.solve(&mut self.ppe) {
                 Ok(()) => {
