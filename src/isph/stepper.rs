@@ -1,7 +1,7 @@
 //! predictor → PPE → corrector → move → shift, for fluid particles 0..n and wall ghosts
 //! regenerated every step. Every parallel loop writes only its own particle's result.
 
-use super::ppe::{Direct, Ppe, SolveStats, AGGREGATE_CELLS_DX, JACOBI_WEIGHT};
+use super::ppe::{Direct, Ppe, SolveStats};
 use super::PpeSolver;
 use super::{FREE_SURFACE_DIV_R, SHIFT_A, SHIFT_MAX};
 use crate::config::Scheme;
@@ -333,7 +333,7 @@ impl Stepper {
                 ppe.py.clear();
                 ppe.px.extend(self.row_of.iter().map(|&i| fl.x[i as usize]));
                 ppe.py.extend(self.row_of.iter().map(|&i| fl.y[i as usize]));
-                ppe.solve_two_level(AGGREGATE_CELLS_DX * prm.dx, JACOBI_WEIGHT, prm.tolerance, max_iter)
+                ppe.solve_two_level(super::ppe::AGGREGATE_CELLS_DX * prm.dx, super::ppe::JACOBI_WEIGHT, prm.tolerance, max_iter)
             }
             PpeSolver::Cholesky => match self.direct.solve(&mut self.ppe) {
                 Ok(()) => {
