@@ -339,6 +339,15 @@ impl Stepper {
                 let max_iter = 20_000usize.max(4 * (nu as f64).sqrt() as usize);
                 self.ppe.solve_cg(prm.tolerance, max_iter)
             }
+            PpeSolver::TwoLevelCg => {
+                let max_iter = 20_000usize.max(4 * (nu as f64).sqrt() as usize);
+                let ppe = &mut self.ppe;
+                ppe.px.clear();
+                ppe.py.clear();
+                ppe.px.extend(self.row_of.iter().map(|&i| fl.x[i as usize]));
+                ppe.py.extend(self.row_of.iter().map(|&i| fl.y[i as usize]));
+                ppe.solve_two_level(super::ppe::AGGREGATE_CELLS_DX * prm.dx, super::ppe::JACOBI_WEIGHT, prm.tolerance, max_iter)
+            }
             PpeSolver::Cholesky => match self.direct.solve(&mut self.ppe) {
                 Ok(()) => {
                     let rr = self.ppe.relative_residual();
