@@ -161,7 +161,14 @@ fn chart(rows: &[Row]) -> Result<(), Box<dyn std::error::Error>> {
     c.draw_series(std::iter::once(Circle::new((0.0, 0.5), 6, BLACK.stroke_width(2))))?
         .label("Benjamin 1968, θ = 0")
         .legend(|(x, y)| Circle::new((x + 10, y), 6, BLACK.stroke_width(2)));
-    c.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    c.draw_series([0.23, 0.32].map(|f| TriangleMarker::new((90.0, f), 6, BLACK.filled())))?
+        .label("plane bubble at 90°: symmetric 0.23, against a wall 0.32")
+        .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, BLACK.filled()));
+    c.configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
     root.present()?;
     Ok(())
 }
