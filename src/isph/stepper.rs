@@ -190,6 +190,7 @@ impl Stepper {
         grow(&mut self.gcy, nf);
         {
             let cells = &self.cells;
+            let cone = prm.scheme == Scheme::Corrected;
             self.divr[..nf]
                 .par_iter_mut()
                 .zip(self.fs[..nf].par_iter_mut())
@@ -201,7 +202,6 @@ impl Stepper {
                     let nbs = cells.of(i);
                     *dr = op::div_r(nbs, vol);
                     let (inv, _lmin) = op::correction_inverse(nbs, vol);
-                    *f = (*dr < FREE_SURFACE_DIV_R) as u8;
                     *m = inv;
                     let (mut sx, mut sy) = (0.0, 0.0);
                     for nb in nbs {
@@ -211,6 +211,9 @@ impl Stepper {
                     // ∇C = Σ V ∇ᵢWᵢⱼ, pointing into the liquid at a surface
                     *gx = vol * sx;
                     *gy = vol * sy;
+                    // Corrected: also a particle whose scan cone ahead is empty (Marrone et al.
+                    // 2010). ∇·r alone misses the face of a compressed blob (docs/method.md).
+                    *f = (*dr < FREE_SURFACE_DIV_R || (cone && op::scan_cone_empty(nbs, [*gx, *gy], k.h))) as u8;
                 });
         }
         if nf > 0 && !self.fs[..nf].iter().any(|&f| f != 0) {

@@ -52,6 +52,32 @@ pub fn correction_inverse(nbs: &[Nb], vol: f64) -> ([f64; 4], f64) {
     (inv, l2.max(0.0))
 }
 
+/// Marrone et al. (2010) scan region of particle i: with n = −∇C/|∇C| the outward normal
+/// (∇C = Σ V ∇ᵢWᵢⱼ), t ⟂ n and T = xᵢ + h n, the umbrella is the cone of half-angle 45° from xᵢ
+/// along n (the square |n·(xⱼ − T)| + |t·(xⱼ − T)| < h, within √2 h of xᵢ) capped by the disc
+/// |xⱼ − T| < h. True when no neighbour (fluid or ghost) lies in it: i is on a free surface,
+/// however closely the particles behind it are packed. Also true for a particle with ∇C = 0 and
+/// no neighbour.
+#[inline]
+pub fn scan_cone_empty(nbs: &[Nb], grad_c: [f64; 2], h: f64) -> bool {
+    let l = (grad_c[0] * grad_c[0] + grad_c[1] * grad_c[1]).sqrt();
+    if !(l > 0.0) {
+        return nbs.is_empty();
+    }
+    let (nx, ny) = (-grad_c[0] / l, -grad_c[1] / l);
+    let r2 = 2.0 * h * h;
+    !nbs.iter().any(|nb| {
+        // xⱼ − xᵢ = −rᵢⱼ; xⱼ − T = −rᵢⱼ − h n
+        let (ax, ay) = (-nb.rx, -nb.ry);
+        let (tx, ty) = (ax - h * nx, ay - h * ny);
+        if ax * ax + ay * ay >= r2 {
+            tx * tx + ty * ty < h * h
+        } else {
+            (tx * nx + ty * ny).abs() + (ty * nx - tx * ny).abs() < h
+        }
+    })
+}
+
 /// Eigenvalues of Γ are raised to at least this before inverting.
 pub const MIN_EIGEN: f64 = 0.2;
 
