@@ -46,13 +46,13 @@ def quasi_steady(t, out):
     return sel
 
 
-# Known gap of the core (issue 2): the cavity nose is held back by the top-wall contact particle
-# (docs/validation.md). At these 12 particles across d the FMU measured, on 2026-12-14:
-# mean Fr 0.4454, nose speed 0.3119 m/s (Benjamin 0.3502), outflow 1.6548e-3 m3/s (expected
-# 1.7509e-3, -5.5%). strict: the day the core lands on Benjamin these turn into failures, and
-# the marks must go.
+# Known gap of the core (issue 2): the cavity nose is held back (docs/validation.md). At these 12
+# particles across d the FMU measured, on 2026-12-15: mean Fr 0.4476, nose speed 0.3135 m/s
+# (Benjamin 0.3502). The outflow, 1.6653e-3 m3/s against 1.7509e-3 (-4.9%), is within its 5% since
+# the scan-cone free surface, so its check is no longer marked. strict: the day the core lands on
+# Benjamin these turn into failures, and the marks must go.
 NOSE_HELD_BACK = pytest.mark.xfail(
-    strict=True, reason="core issue 2: nose held back, Fr 0.445 at 12 particles across d (docs/validation.md)"
+    strict=True, reason="core issue 2: nose held back, Fr 0.448 at 12 particles across d (docs/validation.md)"
 )
 
 
@@ -74,7 +74,6 @@ def test_front_falls_at_benjamins_speed(horizontal):
     assert abs(-slope - c) <= 0.03 * c, f"nose speed {-slope:.4f} m/s, Benjamin {c:.4f} m/s"
 
 
-@NOSE_HELD_BACK
 def test_outflow_rate_is_benjamins(horizontal):
     t, out = horizontal
     sel = quasi_steady(t, out)
