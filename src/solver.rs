@@ -297,8 +297,8 @@ impl Solver {
 
     /// ∇·r (free-surface indicator) and the PPE source ∇·v* of every particle at the last step,
     /// same order as `particles()` (diagnostics; empty before the first step).
-    pub fn last_step_fields(&self) -> (&[f64], &[f64]) {
-        (&self.stepper.last_divr, &self.stepper.last_div)
+    pub fn last_step_fields(&self) -> (Vec<f64>, Vec<f64>) {
+        self.stepper.last_step_fields(&self.geometry)
     }
 
     pub fn particles(&self) -> Particles<'_> {

@@ -13,7 +13,7 @@
 
 use crate::sph::neighbours::MAX_NEIGHBOURS;
 use crate::sph::par;
-use crate::sph::par::SharedMut;
+use crate::sph::par::{grow, SharedMut};
 use rayon::prelude::*;
 
 /// Side of the square cells aggregated into one coarse unknown, in particle spacings dx
@@ -226,12 +226,6 @@ impl Direct {
     }
 }
 
-fn grow<T: Clone + Default>(v: &mut Vec<T>, n: usize) {
-    if v.len() < n {
-        v.resize(n, T::default());
-    }
-}
-
 /// # Safety
 /// i in bounds, and the slot owned by the caller's worker.
 #[inline]
@@ -344,13 +338,7 @@ impl TwoLevel {
     /// Aggregates: square cells of side `size` over the bounding box of (px, py), numbered
     /// along its longer side first (a narrow skyline of A_c).
     fn aggregate(&mut self, n: usize, px: &[f64], py: &[f64], size: f64) {
-        let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-        for i in 0..n {
-            x0 = x0.min(px[i]);
-            x1 = x1.max(px[i]);
-            y0 = y0.min(py[i]);
-            y1 = y1.max(py[i]);
-        }
+        let (x0, x1, y0, y1) = crate::sph::neighbours::bounding_box(&px[..n], &py[..n]);
         // (the neighbour search bounds the extent already; bound the cell count anyway)
         let size = size.max((x1 - x0).max(y1 - y0) / 1.0e6);
         let ncx = ((x1 - x0) / size) as usize + 1;

@@ -10,7 +10,7 @@ use crate::scene::Geometry;
 use crate::sph::kernel::Wendland;
 use crate::sph::neighbours::{CellList, SearchError};
 use crate::sph::operators as op;
-use crate::sph::par::SharedMut;
+use crate::sph::par::{grow, SharedMut};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -95,25 +95,17 @@ pub struct Stepper {
     ny: Vec<f64>,
     nu: Vec<f64>,
     nv: Vec<f64>,
-    np: Vec<f64>,
     gcx: Vec<f64>,
     dval: Vec<f64>,
     gcy: Vec<f64>,
     flag: Vec<u8>,
     pub timings: Timings,
-    /// ∇·r and the PPE source ∇·v* of every kept particle at the last step, in the order of
-    /// the fluid after the step (diagnostics only; not part of the state).
-    pub last_divr: Vec<f64>,
-    pub last_div: Vec<f64>,
+    /// Fluid particles of the last completed step (0 after a failed one): its scratch (∇·r,
+    /// ∇·v*, new positions) is still valid for diagnostics.
+    last_nf: usize,
 }
 
 const NONE: u32 = u32::MAX;
-
-fn grow<T: Clone + Default>(v: &mut Vec<T>, n: usize) {
-    if v.len() < n {
-        v.resize(n, T::default());
-    }
-}
 
 impl Stepper {
     /// One projection step of length dt. `accept` sees the new positions and velocities before
@@ -128,6 +120,7 @@ impl Stepper {
         accept: impl FnOnce(&[f64], &[f64], &[f64], &[f64]) -> std::result::Result<(), String>,
     ) -> Result<StepReport> {
         let t0 = Instant::now();
+        self.last_nf = 0;
         let nf = fl.x.len();
         let k = &prm.kernel;
         let g = prm.gravity;
@@ -337,13 +330,10 @@ impl Stepper {
         let t2 = Instant::now();
 
         // --- solve ----------------------------------------------------------------------------
+        let max_iter = 20_000usize.max(4 * (nu as f64).sqrt() as usize);
         let stats: SolveStats = match prm.ppe_solver {
-            PpeSolver::JacobiCg => {
-                let max_iter = 20_000usize.max(4 * (nu as f64).sqrt() as usize);
-                self.ppe.solve_cg(prm.tolerance, max_iter)
-            }
+            PpeSolver::JacobiCg => self.ppe.solve_cg(prm.tolerance, max_iter),
             PpeSolver::TwoLevelCg => {
-                let max_iter = 20_000usize.max(4 * (nu as f64).sqrt() as usize);
                 let ppe = &mut self.ppe;
                 ppe.px.clear();
                 ppe.py.clear();
@@ -365,7 +355,6 @@ impl Stepper {
         let t3 = Instant::now();
 
         // pressures of all particles
-        grow(&mut self.np, nf);
         self.ap.clear();
         for i in 0..nf {
             let u = self.unknown[i];
@@ -525,14 +514,6 @@ impl Stepper {
         }
         let wall_corrections = self.flag[..nf].iter().filter(|&&f| f != 0).count() as u64;
         accept(&self.nx[..nf], &self.ny[..nf], &self.nu[..nf], &self.nv[..nf]).map_err(diverged)?;
-        self.last_divr.clear();
-        self.last_div.clear();
-        for i in 0..nf {
-            if geo.keeps(self.nx[i], self.ny[i]) {
-                self.last_divr.push(self.divr[i]);
-                self.last_div.push(self.div[i]);
-            }
-        }
 
         // --- commit, removing particles that left the region ---------------------------------
         let mut m = 0;
@@ -549,6 +530,7 @@ impl Stepper {
             }
         }
         let removed = (nf - m) as u64;
+        self.last_nf = nf;
         for a in [&mut fl.x, &mut fl.y, &mut fl.u, &mut fl.v, &mut fl.p] {
             a.truncate(m);
         }
@@ -568,6 +550,13 @@ impl Stepper {
             removed,
             solve: Some(SolveStatsCopy { iterations: stats.iterations, relative_residual: stats.relative_residual }),
         })
+    }
+
+    /// ∇·r and the PPE source ∇·v* (0 on free-surface particles) of the last completed step,
+    /// for the particles it kept, in the order of the fluid after it (diagnostics only).
+    pub fn last_step_fields(&self, geo: &Geometry) -> (Vec<f64>, Vec<f64>) {
+        let kept = (0..self.last_nf).filter(|&i| geo.keeps(self.nx[i], self.ny[i]));
+        (kept.clone().map(|i| self.divr[i]).collect(), kept.map(|i| self.div[i]).collect())
     }
 
     /// Operators on a given particle set, for tests: neighbour lists with the scene's ghosts.

@@ -43,6 +43,21 @@ pub enum SearchError {
     Crowded(usize),
 }
 
+/// (x_min, x_max, y_min, y_max) of the points; all zero for none.
+pub fn bounding_box(x: &[f64], y: &[f64]) -> (f64, f64, f64, f64) {
+    if x.is_empty() {
+        return (0.0, 0.0, 0.0, 0.0);
+    }
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for (&xi, &yi) in x.iter().zip(y) {
+        x0 = x0.min(xi);
+        x1 = x1.max(xi);
+        y0 = y0.min(yi);
+        y1 = y1.max(yi);
+    }
+    (x0, x1, y0, y1)
+}
+
 impl CellList {
     /// Neighbours (within the support, j ≠ i, `accept(i, j)` giving Some(volume factor)) of
     /// particles 0..rows among all particles of (x, y); the factor multiplies W and F.
@@ -56,19 +71,7 @@ impl CellList {
     ) -> Result<(), SearchError> {
         let n = x.len();
         let s = kernel.support;
-        let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-        for i in 0..n {
-            x0 = x0.min(x[i]);
-            x1 = x1.max(x[i]);
-            y0 = y0.min(y[i]);
-            y1 = y1.max(y[i]);
-        }
-        if n == 0 {
-            x0 = 0.0;
-            x1 = 0.0;
-            y0 = 0.0;
-            y1 = 0.0;
-        }
+        let (x0, x1, y0, y1) = bounding_box(x, y);
         let ncx = ((x1 - x0) / s).floor() + 1.0;
         let ncy = ((y1 - y0) / s).floor() + 1.0;
         if !(ncx * ncy <= 4.0e7) {

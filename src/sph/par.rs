@@ -3,6 +3,14 @@
 
 use rayon::prelude::*;
 
+/// Lengthen a reused scratch buffer to at least `n` (never shrinks it: no allocation once the
+/// run's largest size has been seen).
+pub fn grow<T: Clone + Default>(v: &mut Vec<T>, n: usize) {
+    if v.len() < n {
+        v.resize(n, T::default());
+    }
+}
+
 /// Chunk length of every reduction (independent of the thread count).
 pub const CHUNK: usize = 1024;
 
