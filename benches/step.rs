@@ -31,11 +31,13 @@ fn pipe(ppd: u32, ld: f64, theta: f64) -> SceneConfig {
 }
 
 /// The study switches of the run and nose drivers: RC=1 the consistent PPE source, SA=<A> the
-/// shifting coefficient (default 2), NR=1 the shift's normal removed near the surface too.
+/// shifting coefficient (default 2), ST=<A> the shifting coefficient where p < 0 (default 0.5),
+/// NR=1 the shift's normal removed near the surface too.
 fn study_switches(m: Method) -> Method {
     let shift_coefficient = std::env::var("SA").ok().and_then(|v| v.parse().ok()).unwrap_or(m.shift_coefficient);
     let shift_normal_removal = if std::env::var("NR").is_ok() { pipe_isph::config::ShiftNormalRemoval::NearSurface } else { m.shift_normal_removal };
-    Method { consistent_source: std::env::var("RC").is_ok(), shift_coefficient, shift_normal_removal, ..m }
+    let shift_coefficient_in_tension = std::env::var("ST").ok().and_then(|v| v.parse().ok()).unwrap_or(m.shift_coefficient_in_tension);
+    Method { consistent_source: std::env::var("RC").is_ok(), shift_coefficient, shift_coefficient_in_tension, shift_normal_removal, ..m }
 }
 
 fn run(args: &[String]) {
@@ -67,6 +69,7 @@ fn run(args: &[String]) {
     let mut fr_samples = vec![];
     let mut a_samples = vec![];
     let mut dens_done = false;
+    let (mut cav_sum, mut cav_steps, mut cav_any) = (0usize, 0usize, 0usize);
     let l = ld * d;
     loop {
         // ADV=1: land on the example's sampling instants (0.05 √(d/g)) as `examples/pipe.rs` does
@@ -81,7 +84,28 @@ fn run(args: &[String]) {
             fr_samples.push(o.froude_number);
             a_samples.push(o.cavity_depth / d);
         }
+        if std::env::var("CAV").is_ok() {
+            // CAV=1: free-surface flags more than 2 dx upstream of the nose (spurious cavities
+            // in the full pipe), and every 200 steps where the liquid is in tension (p < 0)
+            let pp = s.particles();
+            let (xf, dx) = (o.front_position, s.spacing());
+            let ahead = (0..pp.x.len()).filter(|&i| pp.free_surface[i] != 0 && pp.x[i] < xf - 2.0 * dx).count();
+            cav_sum += ahead;
+            cav_steps += 1;
+            cav_any += (ahead > 0) as usize;
+            if cav_steps % 200 == 0 {
+                let (mut ahead, mut nose, mut layer, mut outlet) = (0, 0, 0, 0);
+                for &x in (0..pp.x.len()).filter(|&i| pp.p[i] < 0.0).map(|i| &pp.x[i]) {
+                    if (x - xf).abs() < 0.5 * d { nose += 1 } else if x < xf { ahead += 1 } else if x < l { layer += 1 } else { outlet += 1 }
+                }
+                println!("   TENSION within d/2 of the nose {nose}, ahead {ahead}, layer {layer}, outlet {outlet}");
+            }
+        }
         if o.time >= next_print {
+            if std::env::var("CAV").is_ok() {
+                println!("   CAV flagged-ahead per step {:.3}, steps with any {:.4}", cav_sum as f64 / cav_steps.max(1) as f64, cav_any as f64 / cav_steps.max(1) as f64);
+                (cav_sum, cav_steps, cav_any) = (0, 0, 0);
+            }
             let dg = s.diagnostics();
             println!(
                 "t {:.3} steps {} n {} umax {:.3} xf/d {:.2} Fr {:.3} h/d {:.3} Fr36 {:.3} q/q0 {:.3} pce {:.1} it {} wallcorr {} wall {:.1}s",

@@ -26,6 +26,14 @@ pub struct Method {
     /// strength"): a study parameter, not tuned.
     #[serde(default = "default_shift")]
     pub shift_coefficient: f64,
+    /// Coefficient A of the shifting at particles whose pressure is negative (the liquid in
+    /// tension: round the cavity nose and ahead of it along the top wall). Default 0.5
+    /// (`isph::SHIFT_A_TENSION`). With A there the shift pushes the particles round the nose's
+    /// stagnation point toward the cavity and holds the nose back by an amount that does not
+    /// fall with refinement; with 0.5 Fr converges on Benjamin's ½ and every scene still runs
+    /// (docs/validation.md, "Shifting in tension").
+    #[serde(default = "default_shift_tension")]
+    pub shift_coefficient_in_tension: f64,
     /// Which particles lose the shift's component along the free-surface normal.
     #[serde(default)]
     pub shift_normal_removal: ShiftNormalRemoval,
@@ -61,9 +69,13 @@ fn default_shift() -> f64 {
     crate::isph::SHIFT_A
 }
 
+fn default_shift_tension() -> f64 {
+    crate::isph::SHIFT_A_TENSION
+}
+
 impl Default for Method {
     fn default() -> Self {
-        Method { scheme: Scheme::Corrected, shifting: true, consistent_source: false, shift_coefficient: crate::isph::SHIFT_A, shift_normal_removal: ShiftNormalRemoval::Surface, cfl: 0.2, solver_tolerance: 1e-6, threads: 0 }
+        Method { scheme: Scheme::Corrected, shifting: true, consistent_source: false, shift_coefficient: crate::isph::SHIFT_A, shift_coefficient_in_tension: crate::isph::SHIFT_A_TENSION, shift_normal_removal: ShiftNormalRemoval::Surface, cfl: 0.2, solver_tolerance: 1e-6, threads: 0 }
     }
 }
 
@@ -173,6 +185,7 @@ impl Method {
     pub fn validate(&self) -> Result<()> {
         within("cfl", self.cfl, 1e-4, 1.0)?;
         within("shift_coefficient", self.shift_coefficient, 0.0, 10.0)?;
+        within("shift_coefficient_in_tension", self.shift_coefficient_in_tension, 0.0, 10.0)?;
         within("solver_tolerance", self.solver_tolerance, 1e-14, 1e-2)?;
         if self.threads > 1024 {
             return Err(Error::InvalidConfig(format!("threads must be at most 1024, got {}", self.threads)));

@@ -43,6 +43,8 @@ pub struct Params {
     pub shifting: bool,
     /// Shifting coefficient A (D = A h |u| Δt).
     pub shift_coefficient: f64,
+    /// A where the pressure is negative.
+    pub shift_coefficient_in_tension: f64,
     /// Shift normal removed also at particles with a free-surface neighbour.
     pub shift_normal_near_surface: bool,
     /// Corrected scheme: PPE source without the divergence the last projection could not act on.
@@ -431,14 +433,21 @@ impl Stepper {
         // `ShiftNormalRemoval::NearSurface` removes it there too: at C = 0.2 the nose is then
         // faster at 28 across d (no shift toward the surface from the kernel's truncation), but a
         // coarse long tube diverges late (docs/validation.md, "Shifting strength").
+        // Where the liquid is in tension (p < 0, in practice the particles round the nose's
+        // stagnation point) the shift takes its own, weaker coefficient (0.5): there it pushed
+        // liquid toward the cavity and held the nose back at every resolution ("Shifting in
+        // tension"). Elsewhere it keeps the coarse layers ordered.
         if prm.shifting {
             let (cells, fs, gcx, gcy) = (&self.cells, &self.fs, &self.gcx, &self.gcy);
             let (h, dx) = (k.h, prm.dx);
-            let (nu_, nv_) = (&self.nu, &self.nv);
+            let (nu_, nv_, ap) = (&self.nu, &self.nv, &self.ap);
             let near_surface = prm.shift_normal_near_surface;
             self.nx[..nf].par_iter_mut().zip(self.ny[..nf].par_iter_mut()).enumerate().with_min_len(256).for_each(|(i, (x, y))| {
                 let speed = (nu_[i] * nu_[i] + nv_[i] * nv_[i]).sqrt();
-                let dcoef = prm.shift_coefficient * h * speed * dt;
+                // in tension (p < 0: round the nose's stagnation point) its own coefficient
+                let tension = ap[i] + p_h(fl.x[i], fl.y[i]) < 0.0;
+                let a = if tension { prm.shift_coefficient_in_tension } else { prm.shift_coefficient };
+                let dcoef = a * h * speed * dt;
                 if dcoef == 0.0 {
                     return;
                 }
