@@ -66,7 +66,7 @@ fn benjamin_fr(a: f64) -> f64 {
 }
 
 #[test]
-#[ignore = "fails, and ~1 min: measured 2026-12-15 at 20 across d, L/d 20, C 0.2: Fr 0.4712 (-5.8%), h/d 0.4943, q 0.969, arrival 3.016 s (+5.6%); with the default shifting the error stays at 20-40 across d, with a weaker one it falls (0.4944 at 40) but coarse runs diverge (docs/validation.md, Shifting strength)"]
+#[ignore = "fails, and ~1 min: measured 2026-12-15 (fourth session) at 20 across d, L/d 20, C 0.2: Fr 0.4762 (-4.8%), h/d 0.4879, q 0.979, arrival 2.984 s (+4.4%); the error now falls with refinement (0.4972 at 40 across d, L/d 10) but is 4-5% at 20 (docs/validation.md, Shifting in tension)"]
 fn horizontal_tube_follows_benjamin() {
     let r = run(20, 20.0, 0.05, 0.8, 0.3, true);
     assert!((r.fr - 0.5).abs() < 0.03 * 0.5, "Fr {}", r.fr);
@@ -86,7 +86,7 @@ fn froude_similarity() {
 }
 
 #[test]
-#[ignore = "fails: Fr 0.4712 against Benjamin's 0.4981 at the measured a = 0.4943 (0.027 below: the nose is held back), 20 across d, C 0.2 (docs/validation.md)"]
+#[ignore = "fails: Fr 0.4762 against Benjamin's 0.4958 at the measured a = 0.4879 (0.020 below), 20 across d, C 0.2 (docs/validation.md)"]
 fn momentum_balance() {
     let r = run(20, 20.0, 0.05, 0.8, 0.3, false);
     assert!((r.fr - benjamin_fr(r.a)).abs() < 0.01, "Fr {} vs Benjamin {} at a = {}", r.fr, benjamin_fr(r.a), r.a);
