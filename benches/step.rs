@@ -31,13 +31,13 @@ fn pipe(ppd: u32, ld: f64, theta: f64) -> SceneConfig {
 }
 
 /// The study switches of the run and nose drivers: RC=1 the consistent PPE source, SA=<A> the
-/// shifting coefficient (default 2), ST=<A> the shifting coefficient where p < 0 (default 0.5),
+/// shifting coefficient (default 2), ST=<A> the shifting coefficient at particles in tension next to the free surface (default 0),
 /// NR=1 the shift's normal removed near the surface too.
 fn study_switches(m: Method) -> Method {
     let shift_coefficient = std::env::var("SA").ok().and_then(|v| v.parse().ok()).unwrap_or(m.shift_coefficient);
     let shift_normal_removal = if std::env::var("NR").is_ok() { pipe_isph::config::ShiftNormalRemoval::NearSurface } else { m.shift_normal_removal };
-    let shift_coefficient_in_tension = std::env::var("ST").ok().and_then(|v| v.parse().ok()).unwrap_or(m.shift_coefficient_in_tension);
-    Method { consistent_source: std::env::var("RC").is_ok(), shift_coefficient, shift_coefficient_in_tension, shift_normal_removal, ..m }
+    let shift_coefficient_tension_near_surface = std::env::var("ST").ok().and_then(|v| v.parse().ok()).unwrap_or(m.shift_coefficient_tension_near_surface);
+    Method { consistent_source: std::env::var("RC").is_ok(), shift_coefficient, shift_coefficient_tension_near_surface, shift_normal_removal, ..m }
 }
 
 fn run(args: &[String]) {

@@ -26,14 +26,14 @@ pub struct Method {
     /// strength"): a study parameter, not tuned.
     #[serde(default = "default_shift")]
     pub shift_coefficient: f64,
-    /// Coefficient A of the shifting at particles whose pressure is negative (the liquid in
-    /// tension: round the cavity nose and ahead of it along the top wall). Default 0.5
-    /// (`isph::SHIFT_A_TENSION`). With A there the shift pushes the particles round the nose's
-    /// stagnation point toward the cavity and holds the nose back by an amount that does not
-    /// fall with refinement; with 0.5 Fr converges on Benjamin's ½ and every scene still runs
+    /// Coefficient A of the shifting at particles in tension (p < 0) with a free-surface
+    /// neighbour: in this flow the ring of particles round the cavity nose's stagnation point.
+    /// Default 0 (`isph::SHIFT_A_TENSION_NEAR_SURFACE`): with A there the shift pushes them
+    /// toward the cavity and holds the nose back by an amount that does not fall with
+    /// refinement; with 0 Fr converges on Benjamin's ½ and every scene still runs
     /// (docs/validation.md, "Shifting in tension").
     #[serde(default = "default_shift_tension")]
-    pub shift_coefficient_in_tension: f64,
+    pub shift_coefficient_tension_near_surface: f64,
     /// Which particles lose the shift's component along the free-surface normal.
     #[serde(default)]
     pub shift_normal_removal: ShiftNormalRemoval,
@@ -70,12 +70,12 @@ fn default_shift() -> f64 {
 }
 
 fn default_shift_tension() -> f64 {
-    crate::isph::SHIFT_A_TENSION
+    crate::isph::SHIFT_A_TENSION_NEAR_SURFACE
 }
 
 impl Default for Method {
     fn default() -> Self {
-        Method { scheme: Scheme::Corrected, shifting: true, consistent_source: false, shift_coefficient: crate::isph::SHIFT_A, shift_coefficient_in_tension: crate::isph::SHIFT_A_TENSION, shift_normal_removal: ShiftNormalRemoval::Surface, cfl: 0.2, solver_tolerance: 1e-6, threads: 0 }
+        Method { scheme: Scheme::Corrected, shifting: true, consistent_source: false, shift_coefficient: crate::isph::SHIFT_A, shift_coefficient_tension_near_surface: crate::isph::SHIFT_A_TENSION_NEAR_SURFACE, shift_normal_removal: ShiftNormalRemoval::Surface, cfl: 0.2, solver_tolerance: 1e-6, threads: 0 }
     }
 }
 
@@ -185,7 +185,7 @@ impl Method {
     pub fn validate(&self) -> Result<()> {
         within("cfl", self.cfl, 1e-4, 1.0)?;
         within("shift_coefficient", self.shift_coefficient, 0.0, 10.0)?;
-        within("shift_coefficient_in_tension", self.shift_coefficient_in_tension, 0.0, 10.0)?;
+        within("shift_coefficient_tension_near_surface", self.shift_coefficient_tension_near_surface, 0.0, 10.0)?;
         within("solver_tolerance", self.solver_tolerance, 1e-14, 1e-2)?;
         if self.threads > 1024 {
             return Err(Error::InvalidConfig(format!("threads must be at most 1024, got {}", self.threads)));

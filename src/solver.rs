@@ -167,7 +167,7 @@ impl Solver {
             shifting: self.st.method.shifting,
             consistent_source: self.st.method.consistent_source,
             shift_coefficient: self.st.method.shift_coefficient,
-            shift_coefficient_in_tension: self.st.method.shift_coefficient_in_tension,
+            shift_coefficient_tension_near_surface: self.st.method.shift_coefficient_tension_near_surface,
             shift_normal_near_surface: self.st.method.shift_normal_removal == crate::config::ShiftNormalRemoval::NearSurface,
             tolerance: self.st.method.solver_tolerance,
             ppe_solver: self.st.ppe_solver,

@@ -6,8 +6,10 @@ use pipe_isph::{Error, Method, PipeConfig, SceneConfig, Scheme, Solver};
 #[test]
 fn a_diverging_run_names_step_and_quantity() {
     // Courant number 1: a particle may cross a whole spacing per step; the scheme does not
-    // hold at that (CFL 0.25 already failed in the prototype).
-    let cfg = PipeConfig { length: 0.5, height: 0.05, particles_per_height: 8, ..Default::default() };
+    // hold at that (CFL 0.25 already failed in the prototype). At 12 across d the thin layer
+    // left draining after the nose's arrival puts a particle through the bottom wall (at 8
+    // across d it no longer does since the shift in tension changed).
+    let cfg = PipeConfig { length: 0.5, height: 0.05, particles_per_height: 12, ..Default::default() };
     let mut s = Solver::new(SceneConfig::Pipe(cfg), Method { cfl: 1.0, ..Default::default() }).unwrap();
     let mut failure = None;
     for _ in 0..20_000 {

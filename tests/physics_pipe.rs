@@ -66,7 +66,7 @@ fn benjamin_fr(a: f64) -> f64 {
 }
 
 #[test]
-#[ignore = "fails, and ~1 min: measured 2026-12-15 (fourth session) at 20 across d, L/d 20, C 0.2: Fr 0.4762 (-4.8%), h/d 0.4879, q 0.979, arrival 2.984 s (+4.4%); the error now falls with refinement (0.4972 at 40 across d, L/d 10) but is 4-5% at 20 (docs/validation.md, Shifting in tension)"]
+#[ignore = "fails, and ~1 min: measured 2026-12-15 (fourth session) at 20 across d, L/d 20, C 0.2: Fr 0.4785 (-4.3%), h/d 0.4940, q 0.989, arrival 2.969 s (+3.9%); the error now falls with refinement (0.4995 at 40 across d, L/d 10) but is 3-4% at 20 (docs/validation.md, Shifting in tension)"]
 fn horizontal_tube_follows_benjamin() {
     let r = run(20, 20.0, 0.05, 0.8, 0.3, true);
     assert!((r.fr - 0.5).abs() < 0.03 * 0.5, "Fr {}", r.fr);
@@ -86,7 +86,7 @@ fn froude_similarity() {
 }
 
 #[test]
-#[ignore = "fails: Fr 0.4762 against Benjamin's 0.4958 at the measured a = 0.4879 (0.020 below), 20 across d, C 0.2 (docs/validation.md)"]
+#[ignore = "fails: Fr 0.4785 against Benjamin's 0.4980 at the measured a = 0.4940 (0.020 below), 20 across d, C 0.2 (docs/validation.md)"]
 fn momentum_balance() {
     let r = run(20, 20.0, 0.05, 0.8, 0.3, false);
     assert!((r.fr - benjamin_fr(r.a)).abs() < 0.01, "Fr {} vs Benjamin {} at a = {}", r.fr, benjamin_fr(r.a), r.a);

@@ -15,7 +15,7 @@ fn hydrostatic_tank_with_the_study_switches() {
     tank_stays_hydrostatic(Method {
         consistent_source: true,
         shift_coefficient: 0.5,
-        shift_coefficient_in_tension: 2.0,
+        shift_coefficient_tension_near_surface: 2.0,
         shift_normal_removal: ShiftNormalRemoval::NearSurface,
         ..Default::default()
     });
@@ -27,8 +27,8 @@ fn a_shift_coefficient_out_of_range_is_refused() {
     for a in [-1.0, 11.0, f64::NAN] {
         let e = Solver::new(SceneConfig::Tank(cfg.clone()), Method { shift_coefficient: a, ..Default::default() }).err();
         assert!(matches!(e, Some(pipe_isph::Error::InvalidConfig(ref m)) if m.contains("shift_coefficient")), "A = {a}: {e:?}");
-        let e = Solver::new(SceneConfig::Tank(cfg.clone()), Method { shift_coefficient_in_tension: a, ..Default::default() }).err();
-        assert!(matches!(e, Some(pipe_isph::Error::InvalidConfig(ref m)) if m.contains("shift_coefficient_in_tension")), "A in tension = {a}: {e:?}");
+        let e = Solver::new(SceneConfig::Tank(cfg.clone()), Method { shift_coefficient_tension_near_surface: a, ..Default::default() }).err();
+        assert!(matches!(e, Some(pipe_isph::Error::InvalidConfig(ref m)) if m.contains("shift_coefficient_tension_near_surface")), "A in tension = {a}: {e:?}");
     }
 }
 

@@ -11,11 +11,10 @@ pub const FREE_SURFACE_DIV_R: f64 = 1.5;
 /// Shifting diffusion coefficient D = A h |u| Δt (Skillen et al. 2013 form of Lind's shifting).
 pub const SHIFT_A: f64 = 2.0;
 
-/// Shifting coefficient where the liquid is in tension (p < 0: round the cavity nose). With A
-/// there the nose is held back at every resolution; with 0 the vertical tube's liquid comes off
-/// the wall ahead of the bubble at 14 across d. 0.5, the weakest of the earlier study's grid
-/// (2, 1, 0.5) that ran every scene, passes both (docs/validation.md, "Shifting in tension").
-pub const SHIFT_A_TENSION: f64 = 0.5;
+/// Shifting coefficient at particles in tension (p < 0) next to the free surface: round the
+/// cavity nose's stagnation point. 0: there the shift only pushes liquid toward the cavity and
+/// holds the nose back at every resolution (docs/validation.md, "Shifting in tension").
+pub const SHIFT_A_TENSION_NEAR_SURFACE: f64 = 0.0;
 
 /// Largest shift per step, as a fraction of dx (a safety limiter; rarely active).
 pub const SHIFT_MAX: f64 = 0.2;

@@ -43,8 +43,8 @@ pub struct Params {
     pub shifting: bool,
     /// Shifting coefficient A (D = A h |u| Δt).
     pub shift_coefficient: f64,
-    /// A where the pressure is negative.
-    pub shift_coefficient_in_tension: f64,
+    /// A at particles in tension (p < 0) with a free-surface neighbour.
+    pub shift_coefficient_tension_near_surface: f64,
     /// Shift normal removed also at particles with a free-surface neighbour.
     pub shift_normal_near_surface: bool,
     /// Corrected scheme: PPE source without the divergence the last projection could not act on.
@@ -433,10 +433,11 @@ impl Stepper {
         // `ShiftNormalRemoval::NearSurface` removes it there too: at C = 0.2 the nose is then
         // faster at 28 across d (no shift toward the surface from the kernel's truncation), but a
         // coarse long tube diverges late (docs/validation.md, "Shifting strength").
-        // Where the liquid is in tension (p < 0, in practice the particles round the nose's
-        // stagnation point) the shift takes its own, weaker coefficient (0.5): there it pushed
-        // liquid toward the cavity and held the nose back at every resolution ("Shifting in
-        // tension"). Elsewhere it keeps the coarse layers ordered.
+        // Where the liquid is in tension (p < 0) next to the free surface, in practice the
+        // particles round the nose's stagnation point, the shift takes its own coefficient, 0 by
+        // default: there it only pushed liquid toward the cavity and held the nose back at every
+        // resolution (docs/validation.md, "Shifting in tension"). Elsewhere, the resting liquid
+        // in tension ahead of the nose included, A keeps the layers ordered.
         if prm.shifting {
             let (cells, fs, gcx, gcy) = (&self.cells, &self.fs, &self.gcx, &self.gcy);
             let (h, dx) = (k.h, prm.dx);
@@ -444,9 +445,11 @@ impl Stepper {
             let near_surface = prm.shift_normal_near_surface;
             self.nx[..nf].par_iter_mut().zip(self.ny[..nf].par_iter_mut()).enumerate().with_min_len(256).for_each(|(i, (x, y))| {
                 let speed = (nu_[i] * nu_[i] + nv_[i] * nv_[i]).sqrt();
-                // in tension (p < 0: round the nose's stagnation point) its own coefficient
-                let tension = ap[i] + p_h(fl.x[i], fl.y[i]) < 0.0;
-                let a = if tension { prm.shift_coefficient_in_tension } else { prm.shift_coefficient };
+                // in tension next to the free surface (round the nose's stagnation point) its own
+                // coefficient
+                let tension_at_surface = ap[i] + p_h(fl.x[i], fl.y[i]) < 0.0
+                    && cells.of(i).iter().any(|nb| (nb.j as usize) < nf && fs[nb.j as usize] != 0);
+                let a = if tension_at_surface { prm.shift_coefficient_tension_near_surface } else { prm.shift_coefficient };
                 let dcoef = a * h * speed * dt;
                 if dcoef == 0.0 {
                     return;

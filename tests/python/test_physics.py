@@ -54,7 +54,7 @@ def quasi_steady(t, out):
 # marked. strict: the day the core lands on Benjamin these turn into
 # failures, and the marks must go.
 NOSE_HELD_BACK = pytest.mark.xfail(
-    strict=True, reason="core issue 2: nose 4-5% slow at the default 20 across d (Fr 0.476, converging under refinement: docs/validation.md)"
+    strict=True, reason="core issue 2: nose 4% slow at the default 20 across d (Fr 0.479, converging under refinement: docs/validation.md)"
 )
 
 
