@@ -21,9 +21,10 @@ pub struct Method {
     /// Lind et al. (2012) particle shifting.
     pub shifting: bool,
     /// Coefficient A of the shifting D = A h |u| Δt (Skillen et al. 2013 use 1 to 6). Default 2
-    /// (`isph::SHIFT_A`). At 10–20 across d A = 0.5–2 gives the same nose within 0.004 in Fr; at
-    /// 28 and 40 across d A = 2 holds the nose back by 0.011–0.023 (docs/validation.md, "Shifting
-    /// strength"): a study parameter, not tuned.
+    /// (`isph::SHIFT_A`): it keeps the coarse, long-running layers ordered, where 0.5 and 1 let
+    /// them diverge. With A also round the nose the nose was held back at every resolution; that
+    /// is `shift_coefficient_tension_near_surface`'s business (docs/validation.md, "Shifting
+    /// strength" and "Shifting in tension").
     #[serde(default = "default_shift")]
     pub shift_coefficient: f64,
     /// Coefficient A of the shifting at particles in tension (p < 0) with a free-surface
