@@ -21,8 +21,8 @@ pub struct Method {
     /// Lind et al. (2012) particle shifting.
     pub shifting: bool,
     /// Coefficient A of the shifting D = A h |u| Δt (Skillen et al. 2013 use 1 to 6). Default 2
-    /// (`isph::SHIFT_A`): it keeps the coarse, long-running layers ordered, where 0.5 and 1 let
-    /// them diverge. With A also round the nose the nose was held back at every resolution; that
+    /// (`isph::SHIFT_A`): it keeps the coarse, long-running layers ordered (with 0.5 the coarse
+    /// long tube diverges, with 1 its nose never reaches the closed end). With A also round the nose the nose was held back at every resolution; that
     /// is `shift_coefficient_tension_near_surface`'s business (docs/validation.md, "Shifting
     /// strength" and "Shifting in tension").
     #[serde(default = "default_shift")]
