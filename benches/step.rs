@@ -113,6 +113,16 @@ fn run(args: &[String]) {
                 o.froude_number_depth, o.outflow_rate / (0.25 * (g * d * d * d).sqrt()), o.closed_end_pressure,
                 dg.last_iterations, dg.wall_corrections, wall.elapsed().as_secs_f64()
             );
+            if std::env::var("PROFILE").is_ok() {
+                // PROFILE=1: depth h/d (particle area per length) in slabs of d/2 behind the nose
+                let pp = s.particles();
+                let xf = o.front_position;
+                let prof: Vec<String> = [0.5f64, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0].iter().filter(|&&k| xf + (k + 0.25) * d < l).map(|&k| {
+                    let n = pp.x.iter().filter(|&&x| (x - xf - k * d).abs() < 0.25 * d).count();
+                    format!("{k}:{:.3}", n as f64 * s.particle_volume() / (0.5 * d) / d)
+                }).collect();
+                println!("   PROFILE {}", prof.join(" "));
+            }
             next_print += if std::env::var("EVERY").is_ok() { 0.0 } else { 2.0 * tau };
             if std::env::var("EVERY").is_ok() {
                 let pp = s.particles();
