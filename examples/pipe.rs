@@ -11,6 +11,8 @@
 
 #[path = "support/plot.rs"]
 mod plot;
+#[path = "support/sampling.rs"]
+mod sampling;
 #[path = "support/summary.rs"]
 mod summary;
 
@@ -101,12 +103,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         if done || o.time >= t_max {
             break;
         }
-        // Step on to the next sample instant without cutting the last step short to land on it
-        // (landing would add ≈ 13% steps at this sampling): the CSV rows carry the step times.
-        let next_sample = o.time + sample;
-        while solver.time() < next_sample {
-            solver.step()?;
-        }
+        // the CSV rows carry the step times, which pass the sample instants (support/sampling.rs)
+        sampling::step_past(&mut solver, o.time + sample)?;
     }
     csv.flush()?;
     let o = solver.outputs();

@@ -9,6 +9,8 @@
 
 #[path = "support/plot.rs"]
 mod plot;
+#[path = "support/sampling.rs"]
+mod sampling;
 #[path = "support/summary.rs"]
 mod summary;
 
@@ -97,12 +99,7 @@ fn run(cfg: PipeConfig, method: Method) -> Row {
             if o.front_position <= 0.1 * cfg.height || o.time >= t_max {
                 return Ok(o.steps);
             }
-            // step on past the next sample instant (as examples/pipe.rs and the bench driver do):
-            // landing on it would cut steps short and change the run
-            let next_sample = o.time + 0.05 * tau;
-            while solver.time() < next_sample {
-                solver.step()?;
-            }
+            sampling::step_past(&mut solver, o.time + 0.05 * tau)?;
         }
     })();
     let wall = started.elapsed().as_secs_f64();
