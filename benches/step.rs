@@ -32,12 +32,15 @@ fn pipe(ppd: u32, ld: f64, theta: f64) -> SceneConfig {
 
 /// The study switches of the run and nose drivers: RC=1 the consistent PPE source, SA=<A> the
 /// shifting coefficient (default 2), ST=<A> the shifting coefficient at particles in tension next to the free surface (default 0),
-/// NR=1 the shift's normal removed near the surface too.
+/// NR=1 the shift's normal removed near the surface too, NOCONE=1 without the contact cone,
+/// SHIFTABS=1 the shift driven by the particle's own |u| (the defaults before the seventh session).
 fn study_switches(m: Method) -> Method {
+    let contact_cone = m.contact_cone && std::env::var("NOCONE").is_err();
+    let shift_speed = if std::env::var("SHIFTABS").is_ok() { pipe_isph::config::ShiftSpeed::Absolute } else { m.shift_speed };
     let shift_coefficient = std::env::var("SA").ok().and_then(|v| v.parse().ok()).unwrap_or(m.shift_coefficient);
     let shift_normal_removal = if std::env::var("NR").is_ok() { pipe_isph::config::ShiftNormalRemoval::NearSurface } else { m.shift_normal_removal };
     let shift_coefficient_tension_near_surface = std::env::var("ST").ok().and_then(|v| v.parse().ok()).unwrap_or(m.shift_coefficient_tension_near_surface);
-    Method { consistent_source: std::env::var("RC").is_ok(), shift_coefficient, shift_coefficient_tension_near_surface, shift_normal_removal, ..m }
+    Method { consistent_source: std::env::var("RC").is_ok(), shift_coefficient, shift_coefficient_tension_near_surface, shift_normal_removal, contact_cone, shift_speed, ..m }
 }
 
 fn run(args: &[String]) {

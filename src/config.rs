@@ -20,7 +20,8 @@ pub struct Method {
     pub scheme: Scheme,
     /// Lind et al. (2012) particle shifting.
     pub shifting: bool,
-    /// Coefficient A of the shifting D = A h |u| Δt (Skillen et al. 2013 use 1 to 6). Default 2
+    /// Coefficient A of the shifting D = A h U Δt (U: `shift_speed`; Skillen et al. 2013 use 1
+    /// to 6 with U = |u|). Default 2
     /// (`isph::SHIFT_A`): it keeps the coarse, long-running layers ordered (with 0.5 the coarse
     /// long tube diverges, with 1 its nose never reaches the closed end). With A also round the nose the nose was held back at every resolution; that
     /// is `shift_coefficient_tension_near_surface`'s business (docs/validation.md, "Shifting
@@ -48,6 +49,16 @@ pub struct Method {
     /// docs/validation.md, "Consistent source").
     #[serde(default)]
     pub consistent_source: bool,
+    /// Corrected scheme: the pressure cone of the corner where the cavity's free surface meets
+    /// the top wall is handled exactly, the kernel sums see only the smooth rest
+    /// (`isph::contact`). Default on: it takes the nose's deficit out (Fr 0.48 → 0.49–0.50 at
+    /// 20 across d); off, the nose runs 4% slow at 20 across d and 2% at 28
+    /// (docs/validation.md, "The contact cone with a Galilean-invariant shift").
+    #[serde(default = "default_true")]
+    pub contact_cone: bool,
+    /// The speed in the shift's D = A h U Δt.
+    #[serde(default)]
+    pub shift_speed: ShiftSpeed,
     /// Relative residual the pressure solve must reach.
     pub solver_tolerance: f64,
     /// Worker threads for the particle loops and the solve (0 = all cores).
@@ -66,6 +77,22 @@ pub enum ShiftNormalRemoval {
     NearSurface,
 }
 
+/// The speed U in the shift's D = A h U Δt.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ShiftSpeed {
+    /// The largest speed relative to a fluid neighbour (default): Galilean invariant, no shift
+    /// in uniform motion. With the contact cone the layer under the cavity then keeps
+    /// Benjamin's depth (h/d 0.502 at 20 and 28 across d against 0.534 and 0.512 with |u|).
+    #[default]
+    Relative,
+    /// The particle's own |u| (Skillen et al. 2013).
+    Absolute,
+}
+
+fn default_true() -> bool {
+    true
+}
+
 fn default_shift() -> f64 {
     crate::isph::SHIFT_A
 }
@@ -76,7 +103,7 @@ fn default_shift_tension() -> f64 {
 
 impl Default for Method {
     fn default() -> Self {
-        Method { scheme: Scheme::Corrected, shifting: true, consistent_source: false, shift_coefficient: crate::isph::SHIFT_A, shift_coefficient_tension_near_surface: crate::isph::SHIFT_A_TENSION_NEAR_SURFACE, shift_normal_removal: ShiftNormalRemoval::Surface, cfl: 0.2, solver_tolerance: 1e-6, threads: 0 }
+        Method { scheme: Scheme::Corrected, shifting: true, consistent_source: false, shift_coefficient: crate::isph::SHIFT_A, shift_coefficient_tension_near_surface: crate::isph::SHIFT_A_TENSION_NEAR_SURFACE, shift_normal_removal: ShiftNormalRemoval::Surface, contact_cone: true, shift_speed: ShiftSpeed::Relative, cfl: 0.2, solver_tolerance: 1e-6, threads: 0 }
     }
 }
 

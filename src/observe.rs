@@ -138,6 +138,25 @@ impl Observer {
                 fastest * dt / self.height
             ));
         }
+        // The same over the speed window: liquid can also come off the wall a fraction of d per
+        // step, which no single step shows but the nose's speed would (a collapse read as a
+        // nose at many times Benjamin's speed). Against the furthest nose as of each sample, so
+        // that a cavity reopening after a wave touched the wall is no advance.
+        let now = self.last.time + dt;
+        let t0 = now - SPEED_WINDOW * self.time_scale();
+        let mut furthest = f64::INFINITY;
+        for &(t, x) in &self.history {
+            furthest = furthest.min(x);
+            if t >= t0 && furthest < self.length && furthest - front > fastest * (now - t) + NOSE_JUMP * self.height {
+                return Err(format!(
+                    "the cavity nose ran upstream from x = {furthest:.4} m to {front:.4} m in {:.4} s ({:.2} d, where the fastest particle \
+                     moves {:.2} d): the liquid came off a wall upstream of the nose",
+                    now - t,
+                    (furthest - front) / self.height,
+                    fastest * (now - t) / self.height
+                ));
+            }
+        }
         Ok(front)
     }
 

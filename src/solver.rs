@@ -69,7 +69,7 @@ pub struct Solver {
 }
 
 const MAGIC: &[u8; 8] = b"PISPHST\0";
-const VERSION: u32 = 3;
+const VERSION: u32 = 4;
 
 impl Solver {
     /// Validate the configuration and lay down the initial particles.
@@ -166,6 +166,9 @@ impl Solver {
             scheme: self.st.method.scheme,
             shifting: self.st.method.shifting,
             consistent_source: self.st.method.consistent_source,
+            contact_cone: self.st.method.contact_cone,
+            nose: self.st.observer.as_ref().map(|o| o.outputs().front_position),
+            shift_relative_speed: self.st.method.shift_speed == crate::config::ShiftSpeed::Relative,
             shift_coefficient: self.st.method.shift_coefficient,
             shift_coefficient_tension_near_surface: self.st.method.shift_coefficient_tension_near_surface,
             shift_normal_near_surface: self.st.method.shift_normal_removal == crate::config::ShiftNormalRemoval::NearSurface,

@@ -1,6 +1,7 @@
 //! One time step of the projection method (section 5): predictor, pressure Poisson equation,
 //! corrector, move, shift.
 
+pub mod contact;
 pub mod ppe;
 pub mod stepper;
 
@@ -8,7 +9,8 @@ pub mod stepper;
 /// about 1 on a flat surface) carries the free-surface condition p = 0.
 pub const FREE_SURFACE_DIV_R: f64 = 1.5;
 
-/// Shifting diffusion coefficient D = A h |u| Δt (Skillen et al. 2013 form of Lind's shifting).
+/// Shifting diffusion coefficient D = A h U Δt (Skillen et al. 2013 form of Lind's shifting;
+/// U the speed relative to the neighbours by default, `config::ShiftSpeed`).
 pub const SHIFT_A: f64 = 2.0;
 
 /// Shifting coefficient at particles in tension (p < 0) next to the free surface: round the

@@ -1,6 +1,7 @@
 //! predictor → PPE → corrector → move → shift, for fluid particles 0..n and wall ghosts
 //! regenerated every step. Every parallel loop writes only its own particle's result.
 
+use super::contact::ContactCone;
 use super::ppe::{Direct, Ppe, SolveStats};
 use super::PpeSolver;
 use super::{FREE_SURFACE_DIV_R, SHIFT_MAX};
@@ -41,7 +42,7 @@ pub struct Params {
     pub gravity: [f64; 2],
     pub scheme: Scheme,
     pub shifting: bool,
-    /// Shifting coefficient A (D = A h |u| Δt).
+    /// Shifting coefficient A (D = A h U Δt).
     pub shift_coefficient: f64,
     /// A at particles in tension (p < 0) with a free-surface neighbour.
     pub shift_coefficient_tension_near_surface: f64,
@@ -49,6 +50,15 @@ pub struct Params {
     pub shift_normal_near_surface: bool,
     /// Corrected scheme: PPE source without the divergence the last projection could not act on.
     pub consistent_source: bool,
+    /// Corrected scheme: the nose's contact-corner cone handled exactly (`contact`).
+    pub contact_cone: bool,
+    /// The observer's cavity nose x_f after the last step (pipe scenes): the contact corner is
+    /// searched next to it only, so that a stray free-surface flag elsewhere on the top wall
+    /// (a full tube behind a shut valve) is no corner.
+    pub nose: Option<f64>,
+    /// The shift's speed is the largest speed relative to a fluid neighbour (Galilean
+    /// invariant) instead of the particle's own |u|.
+    pub shift_relative_speed: bool,
     pub tolerance: f64,
     pub ppe_solver: PpeSolver,
     /// Speed above which the run is declared diverged [m/s].
@@ -114,6 +124,14 @@ pub struct Stepper {
     pt: Vec<f64>,
     gpx: Vec<f64>,
     gpy: Vec<f64>,
+    /// contact cone: S (particles, then ghosts), ∇S (likewise), and per particle its PPE source
+    /// term D(∇S) − L(S) and gradient correction ∇S − G(S)
+    cs: Vec<f64>,
+    csx: Vec<f64>,
+    csy: Vec<f64>,
+    cb: Vec<f64>,
+    cgx: Vec<f64>,
+    cgy: Vec<f64>,
     pub timings: Timings,
     /// Fluid particles of the last completed step (0 after a failed one): its scratch (∇·r,
     /// ∇·v*, new positions) is still valid for diagnostics.
@@ -308,6 +326,9 @@ impl Stepper {
             });
         }
 
+        // --- the contact corner's cone, handled exactly (`contact`) ------------------------------
+        let cone = if split && prm.contact_cone { self.contact_cone(fl, geo, prm) } else { None };
+
         // --- assemble ---------------------------------------------------------------------------
         grow(&mut self.unknown, nf);
         self.row_of.clear();
@@ -323,6 +344,7 @@ impl Stepper {
         self.ppe.resize(nu);
         {
             let (cells, unknown, gsrc, div, row_of, dval) = (&self.cells, &self.unknown, &self.gsrc, &self.div, &self.row_of, &self.dval);
+            let cb = cone.map(|_| &self.cb[..]);
             let ppe = &mut self.ppe;
             let stride = crate::sph::neighbours::MAX_NEIGHBOURS;
             let src_coef = -rho / dt;
@@ -332,7 +354,7 @@ impl Stepper {
             (0..nu).into_par_iter().with_min_len(256).for_each(|r| {
                 let i = row_of[r] as usize;
                 let mut dg = 0.0;
-                let mut b = src_coef * div[i];
+                let mut b = src_coef * div[i] + cb.map_or(0.0, |cb| cb[i]);
                 let mut m = 0usize;
                 for nb in cells.of(i) {
                     let c = op::brookshaw_coefficient(nb, vol);
@@ -405,6 +427,7 @@ impl Stepper {
         }
         {
             let (cells, ap, au, av, minv) = (&self.cells, &self.ap, &self.au, &self.av, &self.minv);
+            let cg = cone.map(|_| (&self.cgx[..], &self.cgy[..]));
             let c = dt / rho;
             self.nx[..nf]
                 .par_iter_mut()
@@ -414,7 +437,12 @@ impl Stepper {
                 .with_min_len(256)
                 .for_each(|(i, ((x, y), (u, v)))| {
                     let gs = op::gradient_sum(cells.of(i), vol, ap[i], |j| ap[j]);
-                    let gp = op::apply(&minv[i], gs);
+                    let mut gp = op::apply(&minv[i], gs);
+                    if let Some((cgx, cgy)) = cg {
+                        // G(p̃ − S) + ∇S
+                        gp[0] += cgx[i];
+                        gp[1] += cgy[i];
+                    }
                     *u = au[i] - c * gp[0];
                     *v = av[i] - c * gp[1];
                     *x = fl.x[i] + *u * dt;
@@ -442,9 +470,17 @@ impl Stepper {
             let (cells, fs, gcx, gcy) = (&self.cells, &self.fs, &self.gcx, &self.gcy);
             let (h, dx) = (k.h, prm.dx);
             let (nu_, nv_, ap) = (&self.nu, &self.nv, &self.ap);
-            let near_surface = prm.shift_normal_near_surface;
+            let (near_surface, relative) = (prm.shift_normal_near_surface, prm.shift_relative_speed);
             self.nx[..nf].par_iter_mut().zip(self.ny[..nf].par_iter_mut()).enumerate().with_min_len(256).for_each(|(i, (x, y))| {
-                let speed = (nu_[i] * nu_[i] + nv_[i] * nv_[i]).sqrt();
+                // Disorder grows with the particles' motion relative to each other, not with
+                // their speed in the tube's frame: a layer in uniform motion needs no shift, and
+                // the |u| form kept diffusing the nose's face and the layer under the cavity.
+                let speed = if relative {
+                    let (ui, vi) = (nu_[i], nv_[i]);
+                    cells.of(i).iter().filter(|nb| (nb.j as usize) < nf).map(|nb| (nu_[nb.j as usize] - ui).hypot(nv_[nb.j as usize] - vi)).fold(0.0, f64::max)
+                } else {
+                    (nu_[i] * nu_[i] + nv_[i] * nv_[i]).sqrt()
+                };
                 // in tension next to the free surface (round the nose's stagnation point) its own
                 // coefficient
                 let tension_at_surface = ap[i] + p_h(fl.x[i], fl.y[i]) < 0.0
@@ -601,6 +637,50 @@ impl Stepper {
 
     /// ∇·r and the PPE source ∇·v* (0 on free-surface particles) of the last completed step,
     /// for the particles it kept, in the order of the fluid after it (diagnostics only).
+    /// The contact cone of this step, if there is one: fills S and ∇S on particles and ghosts,
+    /// the PPE term D(∇S) − L(S) and the gradient correction ∇S − G(S) (zero where the cone and
+    /// its kernel sums do not reach).
+    fn contact_cone(&mut self, fl: &Fluid, geo: &Geometry, prm: &Params) -> Option<ContactCone> {
+        let top = geo.walls.iter().find(|w| w.axis == 1 && w.side < 0.0)?;
+        let nf = fl.x.len();
+        let cone = ContactCone::find(&fl.x, &fl.y, &self.fs[..nf], prm.nose?, top.c, top.hi, prm.dy, prm.gravity, prm.density)?;
+        let (k, vol) = (&prm.kernel, prm.volume);
+        for v in [&mut self.cs, &mut self.csx, &mut self.csy, &mut self.cb, &mut self.cgx, &mut self.cgy] {
+            v.clear();
+            v.resize(nf, 0.0);
+        }
+        self.cs.par_iter_mut().zip(self.csx.par_iter_mut().zip(self.csy.par_iter_mut())).enumerate().with_min_len(256).for_each(|(i, (s, (sx, sy)))| {
+            let (v, g) = cone.at(fl.x[i], fl.y[i]);
+            (*s, *sx, *sy) = (v, g[0], g[1]);
+        });
+        // S is even across the top wall (its apex lies on it), so ghosts copy it and mirror ∇S
+        copy_onto_ghosts(&self.gsrc, &mut self.cs);
+        mirror_onto_ghosts(geo, &self.gsrc, &self.gkind, &mut self.csx, &mut self.csy);
+        let (cells, cs, csx, csy, minv, gsrc) = (&self.cells, &self.cs, &self.csx, &self.csy, &self.minv, &self.gsrc);
+        let reach = cone.r0 + k.support;
+        self.cgx.par_iter_mut().zip(self.cgy.par_iter_mut()).enumerate().with_min_len(256).for_each(|(i, (gx, gy))| {
+            if cone.within(fl.x[i], fl.y[i], reach) {
+                let gd = op::apply(&minv[i], op::gradient_sum(cells.of(i), vol, cs[i], |j| cs[j]));
+                (*gx, *gy) = (csx[i] - gd[0], csy[i] - gd[1]);
+            }
+        });
+        self.cb.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, b)| {
+            if cone.within(fl.x[i], fl.y[i], reach) {
+                let nbs = cells.of(i);
+                let mut lb = 0.0;
+                for nb in nbs {
+                    let j = nb.j as usize;
+                    let src = if j < nf { j } else { gsrc[j - nf] as usize };
+                    if src != i {
+                        lb += op::brookshaw_coefficient(nb, vol) * (cs[i] - cs[j]);
+                    }
+                }
+                *b = op::divergence(nbs, vol, csx[i], csy[i], csx, csy, Some(&minv[i])) + lb;
+            }
+        });
+        Some(cone)
+    }
+
     pub fn last_step_fields(&self, geo: &Geometry) -> (Vec<f64>, Vec<f64>) {
         (self.kept(geo).map(|i| self.divr[i]).collect(), self.kept(geo).map(|i| self.div[i]).collect())
     }

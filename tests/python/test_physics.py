@@ -48,18 +48,6 @@ def quasi_steady(t, out):
     return sel
 
 
-# Known gap of the core (issue 2): at the default 20 across d the cavity nose is 4% slow, an
-# error that falls as the square of the spacing (docs/validation.md, "The nose at 20 across d,
-# fifth round"). At the defaults the FMU measured, on 2026-12-15 (fifth session; `pytest
-# tests/python/test_physics.py --runxfail`): mean Fr 0.4793, nose speed 0.3356 m/s (Benjamin
-# 0.3502, -4.2%); the outflow is within its 5% and not marked. strict: the day the core lands
-# on Benjamin these turn into failures, and the marks must go.
-NOSE_HELD_BACK = pytest.mark.xfail(
-    strict=True, reason="core issue 2: nose 4% slow at the default 20 across d (Fr 0.479, converging under refinement: docs/validation.md)"
-)
-
-
-@NOSE_HELD_BACK
 def test_froude_number_is_one_half(horizontal):
     t, out = horizontal
     sel = quasi_steady(t, out)
@@ -68,7 +56,6 @@ def test_froude_number_is_one_half(horizontal):
     assert fr.max() <= 0.5273, "no flow can exceed Benjamin's largest Fr = 0.5273"
 
 
-@NOSE_HELD_BACK
 def test_front_falls_at_benjamins_speed(horizontal):
     t, out = horizontal
     sel = quasi_steady(t, out)
