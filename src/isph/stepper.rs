@@ -477,7 +477,11 @@ impl Stepper {
                 // the |u| form kept diffusing the nose's face and the layer under the cavity.
                 let speed = if relative {
                     let (ui, vi) = (nu_[i], nv_[i]);
-                    cells.of(i).iter().filter(|nb| (nb.j as usize) < nf).map(|nb| (nu_[nb.j as usize] - ui).hypot(nv_[nb.j as usize] - vi)).fold(0.0, f64::max)
+                    let du2 = |nb: &crate::sph::neighbours::Nb| {
+                        let j = nb.j as usize;
+                        (nu_[j] - ui) * (nu_[j] - ui) + (nv_[j] - vi) * (nv_[j] - vi)
+                    };
+                    cells.of(i).iter().filter(|nb| (nb.j as usize) < nf).map(du2).fold(0.0, f64::max).sqrt()
                 } else {
                     (nu_[i] * nu_[i] + nv_[i] * nv_[i]).sqrt()
                 };
