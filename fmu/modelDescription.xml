@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="pipe_isph" guid="{5795a538-d271-caff-4f7b-61ad9a699474}" description="ISPH simulation of the emptying of a closed 2D tube after its end is opened (Benjamin's cavity, Fr = 1/2)" version="0.1.0" generationTool="pipe_isph (src/ffi/fmi2/description.rs)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="pipe_isph" guid="{4693571c-6851-bc52-c0f5-b8518bb73a0d}" description="ISPH simulation of the emptying of a closed 2D tube after its end is opened (Benjamin's cavity, Fr = 1/2)" version="0.1.0" generationTool="pipe_isph (src/ffi/fmi2/description.rs)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="pipe_isph" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -69,6 +69,9 @@
     <ScalarVariable name="solver_tolerance" valueReference="10" description="Relative residual the pressure Poisson solve must reach" causality="parameter" variability="fixed">
       <Real start="1e-6" min="1e-14" max="0.01"/>
     </ScalarVariable>
+    <ScalarVariable name="contact_cone" valueReference="12" description="Corrected scheme: the pressure cone of the corner where the cavity meets the top wall handled exactly (on: the nose within 2% of Benjamin at the default resolution)" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
+    </ScalarVariable>
     <ScalarVariable name="threads" valueReference="11" description="Worker threads (0 = all cores); results do not depend on it" causality="parameter" variability="fixed">
       <Integer start="0" min="0" max="1024"/>
     </ScalarVariable>
@@ -105,7 +108,6 @@
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="14"/>
       <Unknown index="15"/>
       <Unknown index="16"/>
       <Unknown index="17"/>
@@ -114,9 +116,9 @@
       <Unknown index="20"/>
       <Unknown index="21"/>
       <Unknown index="22"/>
+      <Unknown index="23"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="14"/>
       <Unknown index="15"/>
       <Unknown index="16"/>
       <Unknown index="17"/>
@@ -125,6 +127,7 @@
       <Unknown index="20"/>
       <Unknown index="21"/>
       <Unknown index="22"/>
+      <Unknown index="23"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -74,8 +74,8 @@ void pipe_isph_config_free(struct PipeIsphConfig *config);
 
 // Set a parameter by its name: tube_length, tube_height, tube_width [m], inclination [deg],
 // particles_per_height, density [kg/m3], gravity [m/s2], scheme (0 paper, 1 corrected),
-// shifting (0 or 1), cfl, solver_tolerance, threads, valve_opening (0 to 1). Integer and
-// boolean parameters take an integral value. Out-of-range values are refused here; the
+// shifting (0 or 1), contact_cone (0 or 1), cfl, solver_tolerance, threads, valve_opening
+// (0 to 1). Integer and boolean parameters take an integral value. Out-of-range values are refused here; the
 // cross checks (tube_length >= 2 tube_height, the particle budget) when the handle is made.
 enum PipeIsphStatus pipe_isph_config_set(struct PipeIsphConfig *config,
                                          const char *name,

@@ -122,6 +122,7 @@ impl Params {
                 self.method.scheme = if n == vars::SCHEME_PAPER { Scheme::Paper } else { Scheme::Corrected }
             }
             (vr::SHIFTING, Value::Boolean(b)) => self.method.shifting = b,
+            (vr::CONTACT_CONE, Value::Boolean(b)) => self.method.contact_cone = b,
             (vr::CFL, Value::Real(x)) => self.method.cfl = x,
             (vr::SOLVER_TOLERANCE, Value::Real(x)) => self.method.solver_tolerance = x,
             (vr::THREADS, Value::Integer(n)) => self.method.threads = n as usize,
@@ -146,6 +147,7 @@ impl Params {
                 Scheme::Corrected => vars::SCHEME_CORRECTED,
             }),
             vr::SHIFTING => Value::Boolean(self.method.shifting),
+            vr::CONTACT_CONE => Value::Boolean(self.method.contact_cone),
             vr::CFL => Value::Real(self.method.cfl),
             vr::SOLVER_TOLERANCE => Value::Real(self.method.solver_tolerance),
             vr::THREADS => Value::Integer(self.method.threads.min(i32::MAX as usize) as i32),

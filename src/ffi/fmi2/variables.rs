@@ -62,6 +62,7 @@ pub mod vr {
     pub const CFL: u32 = 9;
     pub const SOLVER_TOLERANCE: u32 = 10;
     pub const THREADS: u32 = 11;
+    pub const CONTACT_CONE: u32 = 12;
     pub const VALVE_OPENING: u32 = 20;
     pub const OUTFLOW_RATE: u32 = 30;
     pub const FRONT_POSITION: u32 = 31;
@@ -144,6 +145,8 @@ pub const VARIABLES: &[Variable] = &[
         "Courant number of the time step, dt = cfl dx / max|u| (plus a gravity limit)"),
     param("solver_tolerance", vr::SOLVER_TOLERANCE, Type::Real, None, 1e-6, Some(1e-14), Some(1e-2), false,
         "Relative residual the pressure Poisson solve must reach"),
+    param("contact_cone", vr::CONTACT_CONE, Type::Boolean, None, 1.0, None, None, false,
+        "Corrected scheme: the pressure cone of the corner where the cavity meets the top wall handled exactly (on: the nose within 2% of Benjamin at the default resolution)"),
     param("threads", vr::THREADS, Type::Integer, None, 0.0, Some(0.0), Some(1024.0), false,
         "Worker threads (0 = all cores); results do not depend on it"),
     Variable {
