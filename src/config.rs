@@ -53,7 +53,7 @@ pub struct Method {
     /// the top wall is handled exactly, the kernel sums see only the smooth rest
     /// (`isph::contact`). Default on: it takes the nose's deficit out (Fr 0.48 → 0.49–0.50 at
     /// 20 across d); off, the nose runs 4% slow at 20 across d and 2% at 28
-    /// (docs/validation.md, "The contact cone with a Galilean-invariant shift").
+    /// (docs/validation.md, "The nose lands").
     #[serde(default = "default_true")]
     pub contact_cone: bool,
     /// The speed in the shift's D = A h U Δt.

@@ -639,8 +639,6 @@ impl Stepper {
         })
     }
 
-    /// ∇·r and the PPE source ∇·v* (0 on free-surface particles) of the last completed step,
-    /// for the particles it kept, in the order of the fluid after it (diagnostics only).
     /// The contact cone of this step, if there is one: fills S and ∇S on particles and ghosts,
     /// the PPE term D(∇S) − L(S) and the gradient correction ∇S − G(S) (zero where the cone and
     /// its kernel sums do not reach).
@@ -685,6 +683,8 @@ impl Stepper {
         Some(cone)
     }
 
+    /// ∇·r and the PPE source ∇·v* (0 on free-surface particles) of the last completed step,
+    /// for the particles it kept, in the order of the fluid after it (diagnostics only).
     pub fn last_step_fields(&self, geo: &Geometry) -> (Vec<f64>, Vec<f64>) {
         (self.kept(geo).map(|i| self.divr[i]).collect(), self.kept(geo).map(|i| self.div[i]).collect())
     }
