@@ -4,7 +4,8 @@
 //!     cargo run --release --example pipe [-- key=value ...]
 //!
 //! keys: height, ratio (L/d), ppd (particles across d), angle (deg), scheme (corrected|paper),
-//! shifting (true|false), cfl, out (directory), until (arrival|emptied: stop when the nose
+//! shifting (true|false), cone (true|false: the contact corner's cone, docs/method.md 7a),
+//! cfl, out (directory), until (arrival|emptied: stop when the nose
 //! reaches the closed end, default, or when less than 5% of the liquid is left). Writes into out/ (default ./out):
 //! pipe.csv (every sample), front.png (x_f(t) beside Benjamin), snapshot.png (particles coloured
 //! by pressure), vtk/pipe_NNNN.vtk (ParaView).
@@ -43,6 +44,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             "angle" => cfg.inclination_deg = value.parse()?,
             "scheme" => method.scheme = if value == "paper" { Scheme::Paper } else { Scheme::Corrected },
             "shifting" => method.shifting = value.parse()?,
+            "cone" => method.contact_cone = value.parse()?,
             "cfl" => method.cfl = value.parse()?,
             "out" => out = value.into(),
             "until" => until_emptied = value == "emptied",
