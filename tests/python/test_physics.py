@@ -48,6 +48,10 @@ def quasi_steady(t, out):
     return sel
 
 
+# At the defaults the FMU measured, on 2026-12-17 (seventh session; fmpy, outputs every 0.01 s):
+# mean Fr 0.4920 (max 0.4939) over the quasi-steady stretch, nose speed 0.3443 m/s against
+# Benjamin's 0.3502 (-1.7%), outflow 0.997 of Benjamin's. Until then the nose was 4% slow and
+# these two checks were strict xfail.
 def test_froude_number_is_one_half(horizontal):
     t, out = horizontal
     sel = quasi_steady(t, out)
