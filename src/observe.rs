@@ -125,10 +125,25 @@ impl Observer {
     /// so such a jump means the pressure failed to hold the liquid on a wall.
     pub fn checked_front(&mut self, x: &[f64], y: &[f64], u: &[f64], v: &[f64], dt: f64) -> Result<f64, String> {
         let front = self.nose_position(x, y);
+        let fastest = u.iter().zip(v).map(|(a, b)| a.hypot(*b)).fold(0.0, f64::max);
+        // One pass over the samples: the most upstream nose so far, and the nose's advance over
+        // the speed window. Liquid can come off the wall a fraction of d per step, which no single
+        // step shows but the nose's speed would (a collapse read as a nose at many times
+        // Benjamin's speed); it is measured against the furthest nose as of each sample, so that
+        // a cavity reopening after a wave touched the wall is no advance.
+        let now = self.last.time + dt;
+        let t0 = now - SPEED_WINDOW * self.time_scale();
+        let mut furthest = f64::INFINITY;
+        let mut window_advance = None;
+        for &(t, x) in &self.history {
+            furthest = furthest.min(x);
+            if window_advance.is_none() && t >= t0 && furthest < self.length && furthest - front > fastest * (now - t) + NOSE_JUMP * self.height {
+                window_advance = Some((furthest, now - t));
+            }
+        }
         // against the most upstream nose so far: a wave that touches the top wall closes the
         // cavity for a moment (the nose reads further downstream), and its reopening is no jump
-        let before = self.history.iter().map(|s| s.1).fold(self.last.front_position, f64::min);
-        let fastest = u.iter().zip(v).map(|(a, b)| a.hypot(*b)).fold(0.0, f64::max);
+        let before = furthest.min(self.last.front_position);
         let reach = fastest * dt + NOSE_JUMP * self.height;
         if before - front > reach {
             return Err(format!(
@@ -138,24 +153,13 @@ impl Observer {
                 fastest * dt / self.height
             ));
         }
-        // The same over the speed window: liquid can also come off the wall a fraction of d per
-        // step, which no single step shows but the nose's speed would (a collapse read as a
-        // nose at many times Benjamin's speed). Against the furthest nose as of each sample, so
-        // that a cavity reopening after a wave touched the wall is no advance.
-        let now = self.last.time + dt;
-        let t0 = now - SPEED_WINDOW * self.time_scale();
-        let mut furthest = f64::INFINITY;
-        for &(t, x) in &self.history {
-            furthest = furthest.min(x);
-            if t >= t0 && furthest < self.length && furthest - front > fastest * (now - t) + NOSE_JUMP * self.height {
-                return Err(format!(
-                    "the cavity nose ran upstream from x = {furthest:.4} m to {front:.4} m in {:.4} s ({:.2} d, where the fastest particle \
-                     moves {:.2} d): the liquid came off a wall upstream of the nose",
-                    now - t,
-                    (furthest - front) / self.height,
-                    fastest * (now - t) / self.height
-                ));
-            }
+        if let Some((from, span)) = window_advance {
+            return Err(format!(
+                "the cavity nose ran upstream from x = {from:.4} m to {front:.4} m in {span:.4} s ({:.2} d, where the fastest particle \
+                 moves {:.2} d): the liquid came off a wall upstream of the nose",
+                (from - front) / self.height,
+                fastest * span / self.height
+            ));
         }
         Ok(front)
     }

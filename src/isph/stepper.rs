@@ -658,26 +658,14 @@ impl Stepper {
         // S is even across the top wall (its apex lies on it), so ghosts copy it and mirror ∇S
         copy_onto_ghosts(&self.gsrc, &mut self.cs);
         mirror_onto_ghosts(geo, &self.gsrc, &self.gkind, &mut self.csx, &mut self.csy);
-        let (cells, cs, csx, csy, minv, gsrc) = (&self.cells, &self.cs, &self.csx, &self.csy, &self.minv, &self.gsrc);
+        let (cells, cs, csx, csy, minv) = (&self.cells, &self.cs, &self.csx, &self.csy, &self.minv);
         let reach = cone.r0 + k.support;
-        self.cgx.par_iter_mut().zip(self.cgy.par_iter_mut()).enumerate().with_min_len(256).for_each(|(i, (gx, gy))| {
-            if cone.within(fl.x[i], fl.y[i], reach) {
-                let gd = op::apply(&minv[i], op::gradient_sum(cells.of(i), vol, cs[i], |j| cs[j]));
-                (*gx, *gy) = (csx[i] - gd[0], csy[i] - gd[1]);
-            }
-        });
-        self.cb.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, b)| {
+        self.cb.par_iter_mut().zip(self.cgx.par_iter_mut().zip(self.cgy.par_iter_mut())).enumerate().with_min_len(256).for_each(|(i, (b, (gx, gy)))| {
             if cone.within(fl.x[i], fl.y[i], reach) {
                 let nbs = cells.of(i);
-                let mut lb = 0.0;
-                for nb in nbs {
-                    let j = nb.j as usize;
-                    let src = if j < nf { j } else { gsrc[j - nf] as usize };
-                    if src != i {
-                        lb += op::brookshaw_coefficient(nb, vol) * (cs[i] - cs[j]);
-                    }
-                }
-                *b = op::divergence(nbs, vol, csx[i], csy[i], csx, csy, Some(&minv[i])) + lb;
+                let gd = op::apply(&minv[i], op::gradient_sum(nbs, vol, cs[i], |j| cs[j]));
+                (*gx, *gy) = (csx[i] - gd[0], csy[i] - gd[1]);
+                *b = op::divergence(nbs, vol, csx[i], csy[i], csx, csy, Some(&minv[i])) - op::laplacian(nbs, vol, cs[i], |j| cs[j]);
             }
         });
         Some(cone)
