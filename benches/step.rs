@@ -27,7 +27,10 @@ static GLOBAL: Counting = Counting;
 
 fn pipe(ppd: u32, ld: f64, theta: f64) -> SceneConfig {
     let d = 0.05;
-    SceneConfig::Pipe(PipeConfig { length: ld * d, height: d, inclination_deg: theta, particles_per_height: ppd, ..Default::default() })
+    // OUTLET=<length in d> overrides the outlet region
+    let mut c = PipeConfig { length: ld * d, height: d, inclination_deg: theta, particles_per_height: ppd, ..Default::default() };
+    c.outlet_region = std::env::var("OUTLET").ok().and_then(|v| v.parse().ok()).unwrap_or(c.outlet_region);
+    SceneConfig::Pipe(c)
 }
 
 /// The study switches of the run and nose drivers: RC=1 the consistent PPE source, SA=<A> the
@@ -125,6 +128,11 @@ fn run(args: &[String]) {
                     format!("{k}:{:.3}", n as f64 * s.particle_volume() / (0.5 * d) / d)
                 }).collect();
                 println!("   PROFILE {}", prof.join(" "));
+                // the largest speed inside the tube (x < L) and where the fastest particle is
+                let sp = |i: usize| pp.u[i].hypot(pp.v[i]);
+                let tube = (0..pp.x.len()).filter(|&i| pp.x[i] < l).map(sp).fold(0.0, f64::max);
+                let im = (0..pp.x.len()).max_by(|&a, &b| sp(a).total_cmp(&sp(b))).unwrap_or(0);
+                println!("   SPEED tube {tube:.3} fastest at x/d {:.2} y/d {:.2}", pp.x[im] / d, pp.y[im] / d);
             }
             next_print += if std::env::var("EVERY").is_ok() { 0.0 } else { 2.0 * tau };
             if std::env::var("EVERY").is_ok() {

@@ -125,6 +125,11 @@ pub struct PipeConfig {
     pub gravity: f64,
     /// Gate at the outlet plane, open from the bottom wall up to valve_opening·d (0..=1).
     pub valve_opening: f64,
+    /// Length of the simulated outlet region beyond x = L and below y = 0, in units of d (at
+    /// least one kernel support is kept). In d, not in h: the jet's fall in it sets the largest
+    /// speed and so the time step, which must not change with the resolution
+    /// (docs/validation.md, "The outlet region sets the time step").
+    pub outlet_region: f64,
 }
 
 impl Default for PipeConfig {
@@ -137,6 +142,7 @@ impl Default for PipeConfig {
             density: 1000.0,
             gravity: 9.81,
             valve_opening: 1.0,
+            outlet_region: 0.45,
         }
     }
 }
@@ -250,6 +256,8 @@ impl SceneConfig {
                 positive("gravity", c.gravity)?;
                 within("inclination", c.inclination_deg, 0.0, 90.0)?;
                 within("valve_opening", c.valve_opening, 0.0, 1.0)?;
+                positive("outlet_region", c.outlet_region)?;
+                within("outlet_region", c.outlet_region, 0.0, 10.0)?;
                 count("particles_per_height", c.particles_per_height, 4)?;
                 if c.length < 2.0 * c.height {
                     return Err(Error::InvalidConfig(format!(
@@ -300,6 +308,8 @@ mod tests {
             PipeConfig { particles_per_height: 0, ..Default::default() },
             PipeConfig { particles_per_height: 100_000, ..Default::default() },
             PipeConfig { valve_opening: 1.5, ..Default::default() },
+            PipeConfig { outlet_region: 0.0, ..Default::default() },
+            PipeConfig { outlet_region: f64::NAN, ..Default::default() },
         ];
         for c in bad {
             match SceneConfig::Pipe(c.clone()).validate() {

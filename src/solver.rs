@@ -69,7 +69,7 @@ pub struct Solver {
 }
 
 const MAGIC: &[u8; 8] = b"PISPHST\0";
-const VERSION: u32 = 4;
+const VERSION: u32 = 5;
 
 impl Solver {
     /// Validate the configuration and lay down the initial particles.

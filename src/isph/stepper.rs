@@ -202,23 +202,34 @@ impl Stepper {
         })?;
         let t1 = Instant::now();
 
+        // --- predictor: v* = vⁿ + g Δt, eq. (23) ------------------------------------------
+        // (split: g Δt is carried by the hydrostatic part, v* − g Δt = vⁿ is what is
+        // projected; its divergence is that of v*, as ∇·g = 0.) Ghosts: v* mirrored, v·n = 0.
+        let gdt = if split { [0.0, 0.0] } else { [g[0] * dt, g[1] * dt] };
+        self.au.clear();
+        self.av.clear();
+        self.au.extend(fl.u.iter().map(|u| u + gdt[0]));
+        self.av.extend(fl.v.iter().map(|v| v + gdt[1]));
+        mirror_onto_ghosts(geo, &self.gsrc, &self.gkind, &mut self.au, &mut self.av);
+
         // --- free surface, correction matrices ----------------------------------------------
         grow(&mut self.divr, nf);
         grow(&mut self.fs, nf);
         grow(&mut self.minv, nf);
         grow(&mut self.gcx, nf);
         grow(&mut self.gcy, nf);
+        grow(&mut self.div, nf);
         {
-            let cells = &self.cells;
-            let cone = prm.scheme == Scheme::Corrected;
+            let (cells, au, av) = (&self.cells, &self.au, &self.av);
+            let corrected = prm.scheme == Scheme::Corrected;
             self.divr[..nf]
                 .par_iter_mut()
                 .zip(self.fs[..nf].par_iter_mut())
-                .zip(self.minv[..nf].par_iter_mut())
+                .zip(self.minv[..nf].par_iter_mut().zip(self.div[..nf].par_iter_mut()))
                 .zip(self.gcx[..nf].par_iter_mut().zip(self.gcy[..nf].par_iter_mut()))
                 .enumerate()
                 .with_min_len(256)
-                .for_each(|(i, (((dr, f), m), (gx, gy)))| {
+                .for_each(|(i, (((dr, f), (m, d)), (gx, gy)))| {
                     let nbs = cells.of(i);
                     *dr = op::div_r(nbs, vol);
                     let (inv, _lmin) = op::correction_inverse(nbs, vol);
@@ -233,7 +244,10 @@ impl Stepper {
                     *gy = vol * sy;
                     // Corrected: also a particle whose scan cone ahead is empty (Marrone et al.
                     // 2010). ∇·r alone misses the face of a compressed blob (docs/method.md).
-                    *f = (*dr < FREE_SURFACE_DIV_R || (cone && op::scan_cone_empty(nbs, [*gx, *gy], k.h))) as u8;
+                    *f = (*dr < FREE_SURFACE_DIV_R || (corrected && op::scan_cone_empty(nbs, [*gx, *gy], k.h))) as u8;
+                    // PPE source ∇·v* (0 on the free surface, where p is given), eq. (24); the
+                    // corrected scheme takes the trace of the corrected velocity gradient
+                    *d = if *f != 0 { 0.0 } else { op::divergence(nbs, vol, au[i], av[i], au, av, corrected.then_some(&*m)) };
                 });
         }
         if nf > 0 && !self.fs[..nf].iter().any(|&f| f != 0) {
@@ -246,6 +260,7 @@ impl Stepper {
                 }
             }
             self.fs[best] = 1;
+            self.div[best] = 0.0;
         }
 
         // Dirichlet values. The free surface lies half a row (dy/2) beyond the centres of the
@@ -264,31 +279,6 @@ impl Stepper {
                     let l = (gcx[i] * gcx[i] + gcy[i] * gcy[i]).sqrt();
                     let gn = if l > 0.0 { -(g[0] * gcx[i] + g[1] * gcy[i]) / l } else { 0.0 };
                     rho * (-gn).max(0.0) * half - p_h(fl.x[i], fl.y[i])
-                };
-            });
-        }
-
-        // --- predictor: v* = vⁿ + g Δt, eq. (23) ------------------------------------------
-        // (split: g Δt is carried by the hydrostatic part, v* − g Δt = vⁿ is what is
-        // projected; its divergence is that of v*, as ∇·g = 0.) Ghosts: v* mirrored, v·n = 0.
-        let gdt = if split { [0.0, 0.0] } else { [g[0] * dt, g[1] * dt] };
-        self.au.clear();
-        self.av.clear();
-        self.au.extend(fl.u.iter().map(|u| u + gdt[0]));
-        self.av.extend(fl.v.iter().map(|v| v + gdt[1]));
-        mirror_onto_ghosts(geo, &self.gsrc, &self.gkind, &mut self.au, &mut self.av);
-
-        // --- PPE source -----------------------------------------------------------------------
-        grow(&mut self.div, nf);
-        {
-            let (cells, au, av, minv, fs) = (&self.cells, &self.au, &self.av, &self.minv, &self.fs);
-            let corrected = prm.scheme == Scheme::Corrected;
-            self.div[..nf].par_iter_mut().enumerate().with_min_len(256).for_each(|(i, d)| {
-                *d = if fs[i] != 0 {
-                    0.0
-                } else {
-                    let m = if corrected { Some(&minv[i]) } else { None };
-                    op::divergence(cells.of(i), vol, au[i], av[i], au, av, m)
                 };
             });
         }

@@ -94,8 +94,8 @@ impl Wall {
 impl Geometry {
     /// The pipe: bottom, top, closed end x = 0 and (when the valve is not fully open) the gate
     /// at x = L over [opening·d, d]. The bottom and top walls end at x = L; beyond it an outlet
-    /// region of 6h (three kernel supports) in x and in y below the bottom, after which
-    /// particles are removed.
+    /// region of `outlet_region`·d (at least one kernel support, 2h) in x and in y below the
+    /// bottom, after which particles are removed.
     pub fn pipe(c: &PipeConfig, h: f64, dx: f64, dy: f64) -> Geometry {
         let (l, d) = (c.length, c.height);
         let (gx, gy) = (0.0 * dx, 0.0 * dy); // plain mirror (see module doc)
@@ -113,7 +113,7 @@ impl Geometry {
                 corners.push(Corner { a: 3, b: 0 });
             }
         }
-        let out = 6.0 * h;
+        let out = (c.outlet_region * d).max(2.0 * h);
         Geometry { walls, corners, keep: [-out, l + out, -out, d + out] }
     }
 
