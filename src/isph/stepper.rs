@@ -212,7 +212,7 @@ impl Stepper {
         self.av.extend(fl.v.iter().map(|v| v + gdt[1]));
         mirror_onto_ghosts(geo, &self.gsrc, &self.gkind, &mut self.au, &mut self.av);
 
-        // --- free surface, correction matrices ----------------------------------------------
+        // --- free surface, correction matrices, PPE source (one pass over the neighbours) ----
         grow(&mut self.divr, nf);
         grow(&mut self.fs, nf);
         grow(&mut self.minv, nf);
