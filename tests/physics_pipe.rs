@@ -20,10 +20,15 @@ struct Run {
 }
 
 fn run(ppd: u32, ld: f64, d: f64, from: f64, to: f64, to_the_end: bool) -> Run {
+    run_at(ppd, ld, d, from, to, to_the_end, 0.2)
+}
+
+/// `run` at the Courant number `cfl`.
+fn run_at(ppd: u32, ld: f64, d: f64, from: f64, to: f64, to_the_end: bool, cfl: f64) -> Run {
     let g = 9.81;
     let l = ld * d;
     let cfg = PipeConfig { length: l, height: d, particles_per_height: ppd, gravity: g, ..Default::default() };
-    let mut s = Solver::new(SceneConfig::Pipe(cfg), Method { cfl: 0.2, ..Default::default() }).unwrap();
+    let mut s = Solver::new(SceneConfig::Pipe(cfg), Method { cfl, ..Default::default() }).unwrap();
     let tau = (d / g).sqrt();
     let (mut fr_max, mut a, mut q, mut n) = (0.0f64, 0.0, 0.0, 0);
     let (mut t_from, mut t_to) = (None, None);
@@ -58,7 +63,7 @@ fn run(ppd: u32, ld: f64, d: f64, from: f64, to: f64, to_the_end: bool) -> Run {
         q: q / n as f64,
         arrival: s.observer().unwrap().nose_arrival_time().map(|t| t / tau),
     };
-    println!("{ppd} particles across d, L/d {ld}, d {d} m: {r:?}");
+    println!("{ppd} particles across d, L/d {ld}, d {d} m, C {cfl}: {r:?}");
     r
 }
 
@@ -102,4 +107,15 @@ fn froude_similarity() {
 fn momentum_balance() {
     let r = long_run();
     assert!((r.fr - benjamin_fr(r.a)).abs() < 0.01, "Fr {} vs Benjamin {} at a = {}", r.fr, benjamin_fr(r.a), r.a);
+}
+
+/// A consistent scheme's answer must not hang on the time step: halving it may move the nose's
+/// speed by far less than the 2% the issue allows at the default resolution. Without the contact
+/// cone (`contact_cone: false`) it passes: Fr 0.4633 and 0.4680 (2026-12-17).
+#[test]
+#[ignore = "fails, measured 2026-12-17 (eighth session): the contact cone's gain on the nose grows with the time step (14 across d, L/d 10: Fr 0.4699 at C = 0.1 against 0.4949 at C = 0.2; docs/validation.md, 'The cone's gain grows with the time step')"]
+fn nose_speed_does_not_hang_on_the_time_step() {
+    let fine = run_at(14, 10.0, 0.05, 0.8, 0.3, false, 0.1);
+    let coarse = run_at(14, 10.0, 0.05, 0.8, 0.3, false, 0.2);
+    assert!((fine.fr - coarse.fr).abs() < 0.005, "Fr {} at C = 0.1, {} at C = 0.2", fine.fr, coarse.fr);
 }
