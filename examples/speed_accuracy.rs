@@ -7,6 +7,8 @@
 //! out/<name>.png (|Fr − ½| against wall time, one curve per scheme and shifting coefficient A,
 //! `Method::shift_coefficient`).
 
+#[path = "support/closed_end_run.rs"]
+mod closed_end_run;
 #[path = "support/plot.rs"]
 mod plot;
 #[path = "support/sampling.rs"]
@@ -14,10 +16,9 @@ mod sampling;
 #[path = "support/summary.rs"]
 mod summary;
 
-use pipe_isph::{Method, PipeConfig, SceneConfig, Scheme, Solver};
+use pipe_isph::{Method, PipeConfig, Scheme};
 use plotters::prelude::*;
 use std::io::Write;
-use std::time::Instant;
 
 struct Row {
     scheme: Scheme,
@@ -87,22 +88,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
 fn run(cfg: PipeConfig, method: Method) -> Row {
     let (scheme, shift, ppd) = (method.scheme, method.shift_coefficient, cfg.particles_per_height);
-    let tau = (cfg.height / cfg.gravity).sqrt();
-    let t_max = 1.6 * 2.0 * (cfg.length / cfg.height) * tau;
-    let started = Instant::now();
-    let mut series = Vec::new();
-    let result = (|| -> pipe_isph::Result<u64> {
-        let mut solver = Solver::new(SceneConfig::Pipe(cfg.clone()), method)?;
-        loop {
-            let o = solver.outputs();
-            series.push(o);
-            if o.front_position <= 0.1 * cfg.height || o.time >= t_max {
-                return Ok(o.steps);
-            }
-            sampling::step_past(&mut solver, o.time + 0.05 * tau)?;
-        }
-    })();
-    let wall = started.elapsed().as_secs_f64();
+    let (series, wall, result) = closed_end_run::run_to_closed_end(&cfg, method);
     match result {
         Ok(steps) => Row { scheme, shift, ppd, wall, steps, summary: Some(summary::summarize(&series, &cfg)), failure: None },
         Err(e) => Row { scheme, shift, ppd, wall, steps: series.last().map_or(0, |o| o.steps), summary: None, failure: Some(e.to_string()) },

@@ -119,3 +119,14 @@ fn nose_speed_does_not_hang_on_the_time_step() {
     let coarse = run_at(14, 10.0, 0.05, 0.8, 0.3, false, 0.2);
     assert!((fine.fr - coarse.fr).abs() < 0.005, "Fr {} at C = 0.1, {} at C = 0.2", fine.fr, coarse.fr);
 }
+
+#[test]
+#[ignore = "fails, measured 2026-12-17 (ninth session): at C = 0.01 the run diverges at step 708 (t = 0.060 s), a pressure spike at an interior particle next to the entering cavity's face pulling free-surface particles into it; docs/validation.md, 'A smaller step is less stable'"]
+fn a_smaller_step_is_not_less_stable() {
+    // the default step runs this short, coarse tube to the closed end; a twentieth of it must
+    // too (a consistent scheme converges as Δt → 0, it does not blow up)
+    for cfl in [0.2, 0.01] {
+        let r = run_at(10, 5.0, 0.05, 0.8, 0.3, true, cfl);
+        assert!(r.arrival.is_some(), "C = {cfl}: the nose did not reach the closed end: {r:?}");
+    }
+}

@@ -11,3 +11,4 @@ pub fn step_past(solver: &mut Solver, t: f64) -> pipe_isph::Result<()> {
     }
     Ok(())
 }
+
