@@ -124,14 +124,10 @@ fn chart(rows: &[Row], name: &str, ratio: f64, consistent: bool) -> Result<(), B
         c.draw_series([Text::new(label, (0.002, level + 0.0008), ("sans-serif", 13))])?;
     }
     let mut keys: Vec<(u32, bool)> = ok.iter().map(|r| (r.ppd, r.cone)).collect();
-    keys.dedup();
     keys.sort();
     keys.dedup();
-    let resolutions: Vec<u32> = {
-        let mut v: Vec<u32> = keys.iter().map(|k| k.0).collect();
-        v.dedup();
-        v
-    };
+    let mut resolutions: Vec<u32> = keys.iter().map(|k| k.0).collect();
+    resolutions.dedup();
     for &(ppd, cone) in &keys {
         let colour = Palette99::pick(resolutions.iter().position(|&p| p == ppd).unwrap_or(0)).to_rgba();
         let mut pts: Vec<(f64, f64)> = ok.iter().filter(|r| r.ppd == ppd && r.cone == cone).map(|r| (r.cfl, fr(r))).collect();

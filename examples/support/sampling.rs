@@ -11,4 +11,3 @@ pub fn step_past(solver: &mut Solver, t: f64) -> pipe_isph::Result<()> {
     }
     Ok(())
 }
-
