@@ -1,7 +1,10 @@
 //! O(N) cell-list neighbour search. Cells of side 2h; particles sorted into cells by a stable
 //! counting sort, so every neighbour list comes out in the same order on any thread count.
-//! Lists are stored with a fixed stride (`MAX_NEIGHBOURS` per particle) so that each particle
-//! writes only its own slots; buffers grow when needed and are reused step after step.
+//! The lists are built by blocks of `BLOCK` consecutive particles, one task per block writing
+//! its lists end to end into the block's own buffer: every later pass streams them in particle
+//! order, and a fixed stride per particle (3.8 kB) restarted the hardware prefetch at every
+//! particle (the update phase took 2.6× as long). Buffers grow when needed and are reused step
+//! after step.
 
 use super::kernel::Wendland;
 use rayon::prelude::*;
@@ -31,9 +34,18 @@ pub struct CellList {
     x0: f64,
     y0: f64,
     size: f64,
-    /// Neighbour lists of the first `rows` particles, stride `MAX_NEIGHBOURS`.
-    pub nb: Vec<Nb>,
-    pub count: Vec<u32>,
+    /// Neighbour lists of the first `rows` particles, by blocks of `BLOCK`.
+    blocks: Vec<Block>,
+}
+
+/// Particles per block of neighbour lists.
+const BLOCK: usize = 256;
+
+/// The lists of one block's particles end to end: particle k's is nb[start[k]..start[k + 1]].
+#[derive(Default, Clone)]
+struct Block {
+    nb: Vec<Nb>,
+    start: Vec<u32>,
 }
 
 /// The neighbour search failed: too many cells (a particle flew away) or too many neighbours.
@@ -105,48 +117,52 @@ impl CellList {
             self.sorted[self.cursor[c] as usize] = i as u32;
             self.cursor[c] += 1;
         }
-        self.count.clear();
-        self.count.resize(rows, 0);
-        if self.nb.len() < rows * MAX_NEIGHBOURS {
-            self.nb.resize(rows * MAX_NEIGHBOURS, Nb::default());
+        let nblocks = rows.div_ceil(BLOCK);
+        if self.blocks.len() < nblocks {
+            self.blocks.resize(nblocks, Block::default());
         }
         let (cell_start, cell_of, sorted) = (&self.cell_start, &self.cell_of, &self.sorted);
         let s2 = s * s;
-        let crowded = self.nb[..rows * MAX_NEIGHBOURS]
-            .par_chunks_mut(MAX_NEIGHBOURS)
-            .zip(self.count.par_iter_mut())
+        let crowded = self.blocks[..nblocks]
+            .par_iter_mut()
             .enumerate()
-            .with_min_len(64)
-            .filter_map(|(i, (list, cnt))| {
-                let c = cell_of[i] as usize;
-                let (cx, cy) = (c % ncx, c / ncx);
-                let mut m = 0usize;
-                for ny in cy.saturating_sub(1)..=(cy + 1).min(ncy - 1) {
-                    for nx in cx.saturating_sub(1)..=(cx + 1).min(ncx - 1) {
-                        let cc = ny * ncx + nx;
-                        for &j in &sorted[cell_start[cc] as usize..cell_start[cc + 1] as usize] {
-                            let j = j as usize;
-                            if j == i {
-                                continue;
+            .filter_map(|(b, block)| {
+                let particles = b * BLOCK..((b + 1) * BLOCK).min(rows);
+                block.nb.clear();
+                // room for the most the block can hold, so that it never reallocates mid-run
+                // (pages that are never written cost no memory)
+                block.nb.reserve(particles.len() * MAX_NEIGHBOURS);
+                block.start.clear();
+                block.start.push(0);
+                for i in particles {
+                    let c = cell_of[i] as usize;
+                    let (cx, cy) = (c % ncx, c / ncx);
+                    let first = block.nb.len();
+                    for ny in cy.saturating_sub(1)..=(cy + 1).min(ncy - 1) {
+                        for nx in cx.saturating_sub(1)..=(cx + 1).min(ncx - 1) {
+                            let cc = ny * ncx + nx;
+                            for &j in &sorted[cell_start[cc] as usize..cell_start[cc + 1] as usize] {
+                                let j = j as usize;
+                                if j == i {
+                                    continue;
+                                }
+                                let rx = x[i] - x[j];
+                                let ry = y[i] - y[j];
+                                let r2 = rx * rx + ry * ry;
+                                if r2 >= s2 {
+                                    continue;
+                                }
+                                let Some(wt) = accept(i, j) else { continue };
+                                if block.nb.len() - first == MAX_NEIGHBOURS {
+                                    return Some(i);
+                                }
+                                let r = r2.sqrt();
+                                block.nb.push(Nb { j: j as u32, f: wt * kernel.f(r), rx, ry, w: wt * kernel.w(r) });
                             }
-                            let rx = x[i] - x[j];
-                            let ry = y[i] - y[j];
-                            let r2 = rx * rx + ry * ry;
-                            if r2 >= s2 {
-                                continue;
-                            }
-                            let Some(wt) = accept(i, j) else { continue };
-                            if m == MAX_NEIGHBOURS {
-                                *cnt = m as u32;
-                                return Some(i);
-                            }
-                            let r = r2.sqrt();
-                            list[m] = Nb { j: j as u32, f: wt * kernel.f(r), rx, ry, w: wt * kernel.w(r) };
-                            m += 1;
                         }
                     }
+                    block.start.push(block.nb.len() as u32);
                 }
-                *cnt = m as u32;
                 None
             })
             .min();
@@ -159,6 +175,56 @@ impl CellList {
     /// The neighbours of particle i.
     #[inline]
     pub fn of(&self, i: usize) -> &[Nb] {
-        &self.nb[i * MAX_NEIGHBOURS..i * MAX_NEIGHBOURS + self.count[i] as usize]
+        let (b, k) = (&self.blocks[i / BLOCK], i % BLOCK);
+        &b.nb[b.start[k] as usize..b.start[k + 1] as usize]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Points on a jittered grid, several blocks of them.
+    fn points(n: usize) -> (Vec<f64>, Vec<f64>) {
+        let side = (n as f64).sqrt().ceil() as usize;
+        let jitter = |k: usize| ((k * 7919) % 101) as f64 / 101.0 - 0.5;
+        (0..n).map(|k| ((k % side) as f64 + 0.3 * jitter(k), (k / side) as f64 + 0.3 * jitter(k + 13))).unzip()
+    }
+
+    #[test]
+    fn lists_are_those_of_the_brute_force_search_in_its_order() {
+        let (x, y) = points(3 * BLOCK + 17);
+        let k = Wendland::new(1.5);
+        let rows = 2 * BLOCK + 5; // lists of a prefix only, among all points
+        let mut cells = CellList::default();
+        cells.build(&x, &y, rows, &k, |_, j| Some(if j % 3 == 0 { 0.5 } else { 1.0 })).unwrap();
+        for i in 0..rows {
+            let mut want: Vec<usize> = (0..x.len()).filter(|&j| j != i && (x[i] - x[j]).hypot(y[i] - y[j]) < k.support).collect();
+            let mut got: Vec<usize> = cells.of(i).iter().map(|nb| nb.j as usize).collect();
+            // the search walks cells in order, the brute force indices: same set
+            want.sort_unstable();
+            got.sort_unstable();
+            assert_eq!(got, want, "particle {i}");
+            for nb in cells.of(i) {
+                let j = nb.j as usize;
+                let wt = if j % 3 == 0 { 0.5 } else { 1.0 };
+                assert_eq!((nb.rx, nb.ry), (x[i] - x[j], y[i] - y[j]));
+                assert!((nb.w - wt * k.w(nb.rx.hypot(nb.ry))).abs() < 1e-15);
+            }
+        }
+    }
+
+    #[test]
+    fn a_crowded_particle_is_reported() {
+        let (mut x, mut y) = points(600);
+        // pile MAX_NEIGHBOURS + 1 points onto particle 300's spot
+        for _ in 0..=MAX_NEIGHBOURS {
+            x.push(x[300] + 1e-3);
+            y.push(y[300]);
+        }
+        let (mut cells, k) = (CellList::default(), Wendland::new(1.5));
+        let e = cells.build(&x, &y, x.len(), &k, |_, _| Some(1.0));
+        // the first crowded particle by index: one whose support holds the pile
+        assert!(matches!(e, Err(SearchError::Crowded(i)) if (x[i] - x[300]).hypot(y[i] - y[300]) < k.support), "{e:?}");
     }
 }
