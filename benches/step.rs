@@ -41,10 +41,21 @@ fn study_switches(m: Method) -> Method {
     let contact_cone = m.contact_cone && std::env::var("NOCONE").is_err();
     let shift_speed = if std::env::var("SHIFTABS").is_ok() { pipe_isph::config::ShiftSpeed::Absolute } else { m.shift_speed };
     let shift_coefficient = std::env::var("SA").ok().and_then(|v| v.parse().ok()).unwrap_or(m.shift_coefficient);
-    let shift_normal_removal = if std::env::var("NR").is_ok() { pipe_isph::config::ShiftNormalRemoval::NearSurface } else { m.shift_normal_removal };
-    let shift_coefficient_tension_near_surface = std::env::var("ST").ok().and_then(|v| v.parse().ok()).unwrap_or(m.shift_coefficient_tension_near_surface);
+    let shift_normal_removal =
+        if std::env::var("NR").is_ok() { pipe_isph::config::ShiftNormalRemoval::NearSurface } else { m.shift_normal_removal };
+    let shift_coefficient_tension_near_surface =
+        std::env::var("ST").ok().and_then(|v| v.parse().ok()).unwrap_or(m.shift_coefficient_tension_near_surface);
     let gradient_about_neighbour_fit = m.gradient_about_neighbour_fit && std::env::var("OWNGRAD").is_err();
-    Method { consistent_source: std::env::var("RC").is_ok(), gradient_about_neighbour_fit, shift_coefficient, shift_coefficient_tension_near_surface, shift_normal_removal, contact_cone, shift_speed, ..m }
+    Method {
+        consistent_source: std::env::var("RC").is_ok(),
+        gradient_about_neighbour_fit,
+        shift_coefficient,
+        shift_coefficient_tension_near_surface,
+        shift_normal_removal,
+        contact_cone,
+        shift_speed,
+        ..m
+    }
 }
 
 fn run(args: &[String]) {
@@ -59,12 +70,16 @@ fn run(args: &[String]) {
     let method = study_switches(Method { scheme, shifting, cfl, threads, ..Default::default() });
     let mut scene = pipe(ppd, ld, theta);
     if let Some(a) = args.get(7).and_then(|s| s.parse::<f64>().ok()) {
-        if let SceneConfig::Pipe(c) = &mut scene { c.valve_opening = a; }
+        if let SceneConfig::Pipe(c) = &mut scene {
+            c.valve_opening = a;
+        }
     }
     let (d, g): (f64, f64) = (0.05, 9.81);
     let tau = (d / g).sqrt();
     let mut s = Solver::new(scene, method).expect("config");
-    if std::env::var("CG").is_ok() { s.set_ppe_solver(pipe_isph::solver::PpeSolver::JacobiCg); }
+    if std::env::var("CG").is_ok() {
+        s.set_ppe_solver(pipe_isph::solver::PpeSolver::JacobiCg);
+    }
     if let Some(sv) = std::env::var("SOLVERS").ok().and_then(|_| solvers().first().copied()) {
         println!("solver {sv:?}");
         s.set_ppe_solver(sv);
@@ -103,14 +118,26 @@ fn run(args: &[String]) {
             if cav_steps % 200 == 0 {
                 let (mut ahead, mut nose, mut layer, mut outlet) = (0, 0, 0, 0);
                 for &x in (0..pp.x.len()).filter(|&i| pp.p[i] < 0.0).map(|i| &pp.x[i]) {
-                    if (x - xf).abs() < 0.5 * d { nose += 1 } else if x < xf { ahead += 1 } else if x < l { layer += 1 } else { outlet += 1 }
+                    if (x - xf).abs() < 0.5 * d {
+                        nose += 1
+                    } else if x < xf {
+                        ahead += 1
+                    } else if x < l {
+                        layer += 1
+                    } else {
+                        outlet += 1
+                    }
                 }
                 println!("   TENSION within d/2 of the nose {nose}, ahead {ahead}, layer {layer}, outlet {outlet}");
             }
         }
         if o.time >= next_print {
             if std::env::var("CAV").is_ok() {
-                println!("   CAV flagged-ahead per step {:.3}, steps with any {:.4}", cav_sum as f64 / cav_steps.max(1) as f64, cav_any as f64 / cav_steps.max(1) as f64);
+                println!(
+                    "   CAV flagged-ahead per step {:.3}, steps with any {:.4}",
+                    cav_sum as f64 / cav_steps.max(1) as f64,
+                    cav_any as f64 / cav_steps.max(1) as f64
+                );
                 (cav_sum, cav_steps, cav_any) = (0, 0, 0);
             }
             let dg = s.diagnostics();
@@ -124,10 +151,14 @@ fn run(args: &[String]) {
                 // PROFILE=1: depth h/d (particle area per length) in slabs of d/2 behind the nose
                 let pp = s.particles();
                 let xf = o.front_position;
-                let prof: Vec<String> = [0.5f64, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0].iter().filter(|&&k| xf + (k + 0.25) * d < l).map(|&k| {
-                    let n = pp.x.iter().filter(|&&x| (x - xf - k * d).abs() < 0.25 * d).count();
-                    format!("{k}:{:.3}", n as f64 * s.particle_volume() / (0.5 * d) / d)
-                }).collect();
+                let prof: Vec<String> = [0.5f64, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0]
+                    .iter()
+                    .filter(|&&k| xf + (k + 0.25) * d < l)
+                    .map(|&k| {
+                        let n = pp.x.iter().filter(|&&x| (x - xf - k * d).abs() < 0.25 * d).count();
+                        format!("{k}:{:.3}", n as f64 * s.particle_volume() / (0.5 * d) / d)
+                    })
+                    .collect();
                 println!("   PROFILE {}", prof.join(" "));
                 // the largest speed inside the tube (x < L) and where the fastest particle is
                 let sp = |i: usize| pp.u[i].hypot(pp.v[i]);
@@ -139,18 +170,59 @@ fn run(args: &[String]) {
             if std::env::var("EVERY").is_ok() {
                 let pp = s.particles();
                 let (mut im, mut um) = (0, 0.0);
-                for i in 0..pp.x.len() { let sp = pp.u[i].hypot(pp.v[i]); if sp > um { um = sp; im = i; } }
-                println!("   max speed {um:.3} at ({:.4}, {:.4}) p {:.1} fs {} pmin {:.0} pmax {:.0}", pp.x[im] / d, pp.y[im] / d, pp.p[im], pp.free_surface[im],
-                    pp.p.iter().cloned().fold(f64::INFINITY, f64::min), pp.p.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+                for i in 0..pp.x.len() {
+                    let sp = pp.u[i].hypot(pp.v[i]);
+                    if sp > um {
+                        um = sp;
+                        im = i;
+                    }
+                }
+                println!(
+                    "   max speed {um:.3} at ({:.4}, {:.4}) p {:.1} fs {} pmin {:.0} pmax {:.0}",
+                    pp.x[im] / d,
+                    pp.y[im] / d,
+                    pp.p[im],
+                    pp.free_surface[im],
+                    pp.p.iter().cloned().fold(f64::INFINITY, f64::min),
+                    pp.p.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+                );
                 let (mut ip, mut pm) = (0, 0.0);
-                for i in 0..pp.x.len() { if pp.p[i].abs() > pm { pm = pp.p[i].abs(); ip = i; } }
+                for i in 0..pp.x.len() {
+                    if pp.p[i].abs() > pm {
+                        pm = pp.p[i].abs();
+                        ip = i;
+                    }
+                }
                 if pm > 2000.0 && std::env::var("DUMP").is_ok() {
                     let h = 1.5 * s.spacing();
                     println!("DUMP around {ip}");
-                    for j in 0..pp.x.len() { let r = (pp.x[j]-pp.x[ip]).hypot(pp.y[j]-pp.y[ip]); if r < 2.0*h { println!("  j {j} dx {:+.3} dy {:+.3} (x/d {:.3} y/d {:.3}) u {:+.3} v {:+.3} p {:.0} fs {}", (pp.x[j]-pp.x[ip])/s.spacing(), (pp.y[j]-pp.y[ip])/s.spacing(), pp.x[j]/d, pp.y[j]/d, pp.u[j], pp.v[j], pp.p[j], pp.free_surface[j]); } }
+                    for j in 0..pp.x.len() {
+                        let r = (pp.x[j] - pp.x[ip]).hypot(pp.y[j] - pp.y[ip]);
+                        if r < 2.0 * h {
+                            println!(
+                                "  j {j} dx {:+.3} dy {:+.3} (x/d {:.3} y/d {:.3}) u {:+.3} v {:+.3} p {:.0} fs {}",
+                                (pp.x[j] - pp.x[ip]) / s.spacing(),
+                                (pp.y[j] - pp.y[ip]) / s.spacing(),
+                                pp.x[j] / d,
+                                pp.y[j] / d,
+                                pp.u[j],
+                                pp.v[j],
+                                pp.p[j],
+                                pp.free_surface[j]
+                            );
+                        }
+                    }
                     std::process::exit(0);
                 }
-                let t = s.diagnostics().timings; println!("   nb {:.1} asm {:.1} solve {:.1} upd {:.1} ms", t.neighbours*1e3, t.assembly*1e3, t.solve*1e3, t.update*1e3); }
+                let t = s.diagnostics().timings;
+                println!(
+                    "   nb {:.1} asm {:.1} solve {:.1} upd {:.1} ms",
+                    t.neighbours * 1e3,
+                    t.assembly * 1e3,
+                    t.solve * 1e3,
+                    t.update * 1e3
+                );
+            }
         }
         if std::env::var("DENS").is_ok() && !dens_done && o.front_position < 0.5 * l {
             dens_done = true;
@@ -176,8 +248,16 @@ fn run(args: &[String]) {
             let lay = stat(&|i| pp.x[i] > xf + 1.5 * d && pp.x[i] < xf + 4.0 * d && pp.y[i] < 0.5 * hl && pp.free_surface[i] == 0);
             let lay_all = stat(&|i| pp.x[i] > xf + 1.5 * d && pp.x[i] < xf + 4.0 * d);
             // liquid area of the layer window by particle count against the measured depth
-            println!("DENS xf/d {:.2} h/d {:.3} shepard upstream {:.4} ({}) layer lower half {:.4} ({}) ; layer count*V/(2.5d*h) {:.4}", xf / d, hl / d, up.0, up.1, lay.0, lay.1,
-                lay_all.1 as f64 * dx * dx * 3f64.sqrt() / 2.0 / (2.5 * d * hl));
+            println!(
+                "DENS xf/d {:.2} h/d {:.3} shepard upstream {:.4} ({}) layer lower half {:.4} ({}) ; layer count*V/(2.5d*h) {:.4}",
+                xf / d,
+                hl / d,
+                up.0,
+                up.1,
+                lay.0,
+                lay.1,
+                lay_all.1 as f64 * dx * dx * 3f64.sqrt() / 2.0 / (2.5 * d * hl)
+            );
         }
         if s.observer().and_then(|o| o.nose_arrival_time()).is_some() || o.time > t_max {
             break;
@@ -194,8 +274,15 @@ fn run(args: &[String]) {
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
     println!(
         "END t {:.4} steps {} arrival {:?} (theory {:.4}) Fr_pass {:.4} Fr_mean {:.4} Frmax {:.4} h/d_mean {:.4} wallcorr {} wall {:.1}s",
-        o.time, o.steps, s.observer().unwrap().nose_arrival_time(), 2.0 * ld * tau, fr_pass, mean(&fr_samples),
-        fr_samples.iter().cloned().fold(0.0, f64::max), mean(&a_samples), s.diagnostics().wall_corrections,
+        o.time,
+        o.steps,
+        s.observer().unwrap().nose_arrival_time(),
+        2.0 * ld * tau,
+        fr_pass,
+        mean(&fr_samples),
+        fr_samples.iter().cloned().fold(0.0, f64::max),
+        mean(&a_samples),
+        s.diagnostics().wall_corrections,
         wall.elapsed().as_secs_f64()
     );
 }
@@ -249,7 +336,9 @@ fn table(s0: &Solver, scene: &SceneConfig, steps_of: impl Fn(pipe_isph::solver::
                     ts += t.solve;
                     tu += t.update;
                     it += t.iterations;
-                    if k == 0 { it0 = t.iterations; }
+                    if k == 0 {
+                        it0 = t.iterations;
+                    }
                     it1 = t.iterations;
                 }
                 let total = w.elapsed().as_secs_f64() / steps as f64;
@@ -257,7 +346,15 @@ fn table(s0: &Solver, scene: &SceneConfig, steps_of: impl Fn(pipe_isph::solver::
                 let k = 1e3 / steps as f64;
                 println!(
                     "| {n} | {solver:?} | {threads} | {steps} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} ({}–{}) | {:.2} | {allocs} |",
-                    total * 1e3, tn * k, ta * k, ts * k, tu * k, it / steps, it0, it1, total * 1e6 / n as f64
+                    total * 1e3,
+                    tn * k,
+                    ta * k,
+                    ts * k,
+                    tu * k,
+                    it / steps,
+                    it0,
+                    it1,
+                    total * 1e6 / n as f64
                 );
             }
         }
@@ -306,7 +403,12 @@ fn at(args: &[String]) {
             let _ = std::fs::write(&cache, s.save_state());
         }
     }
-    println!("advanced to t = {t} s ({} steps, {} particles) in {:.1} s", s.outputs().steps, s.particles().x.len(), w.elapsed().as_secs_f64());
+    println!(
+        "advanced to t = {t} s ({} steps, {} particles) in {:.1} s",
+        s.outputs().steps,
+        s.particles().x.len(),
+        w.elapsed().as_secs_f64()
+    );
     header();
     table(&s, &scene, |_| steps);
 }
@@ -323,7 +425,10 @@ fn tank(args: &[String]) {
     let w = Instant::now();
     let mut next = 0.0;
     while s.time() < tend {
-        if let Err(e) = s.step() { println!("ERROR {e}"); break; }
+        if let Err(e) = s.step() {
+            println!("ERROR {e}");
+            break;
+        }
         if s.time() >= next {
             let p = s.particles();
             let umax = p.u.iter().zip(p.v).map(|(u, v)| (u * u + v * v).sqrt()).fold(0.0, f64::max);
@@ -332,7 +437,10 @@ fn tank(args: &[String]) {
             for i in 0..p.x.len() {
                 if p.y[i] < 0.8 * h {
                     let e = (p.p[i] - 1000.0 * 9.81 * (h - p.y[i])).abs() / (1000.0 * 9.81 * h);
-                    if e > emax { emax = e; at = (p.x[i], p.y[i]); }
+                    if e > emax {
+                        emax = e;
+                        at = (p.x[i], p.y[i]);
+                    }
                 }
             }
             let t = s.diagnostics().timings;
@@ -355,17 +463,44 @@ fn dbg(args: &[String]) {
     } else {
         Solver::new(SceneConfig::Tank(cfg), Method::default()).unwrap()
     };
-    if closed { s.set_valve_opening(0.0).unwrap(); }
-    for _ in 0..nsteps { s.step().unwrap(); }
+    if closed {
+        s.set_valve_opening(0.0).unwrap();
+    }
+    for _ in 0..nsteps {
+        s.step().unwrap();
+    }
     let p = s.particles();
     let mut idx: Vec<usize> = (0..p.x.len()).collect();
     idx.sort_by(|&a, &b| (p.u[b].hypot(p.v[b])).partial_cmp(&p.u[a].hypot(p.v[a])).unwrap());
     for &i in idx.iter().take(15) {
-        println!("i {i} x {:.4} y {:.4} u {:.4} v {:.4} p {:.1} p_hyd {:.1} fs {}", p.x[i], p.y[i], p.u[i], p.v[i], p.p[i], 9810.0 * (h - p.y[i]), p.free_surface[i]);
+        println!(
+            "i {i} x {:.4} y {:.4} u {:.4} v {:.4} p {:.1} p_hyd {:.1} fs {}",
+            p.x[i],
+            p.y[i],
+            p.u[i],
+            p.v[i],
+            p.p[i],
+            9810.0 * (h - p.y[i]),
+            p.free_surface[i]
+        );
     }
     let ytop = p.y.iter().cloned().fold(0.0, f64::max);
-    for i in 0..p.x.len() { if (p.x[i] - 0.1).abs() < 0.006 { println!("col x {:.4} y {:.4} p {:.1} p(ytop) {:.1} v {:.4} u {:.4} fs {}", p.x[i], p.y[i], p.p[i], 9810.0 * (ytop - p.y[i]), p.v[i], p.u[i], p.free_surface[i]); } }
-    let fsn: Vec<_> = (0..p.x.len()).filter(|&i| p.free_surface[i] != 0).map(|i| (format!("{:.3}", p.x[i]), format!("{:.3}", p.y[i]))).collect();
+    for i in 0..p.x.len() {
+        if (p.x[i] - 0.1).abs() < 0.006 {
+            println!(
+                "col x {:.4} y {:.4} p {:.1} p(ytop) {:.1} v {:.4} u {:.4} fs {}",
+                p.x[i],
+                p.y[i],
+                p.p[i],
+                9810.0 * (ytop - p.y[i]),
+                p.v[i],
+                p.u[i],
+                p.free_surface[i]
+            );
+        }
+    }
+    let fsn: Vec<_> =
+        (0..p.x.len()).filter(|&i| p.free_surface[i] != 0).map(|i| (format!("{:.3}", p.x[i]), format!("{:.3}", p.y[i]))).collect();
     println!("fs {} : {:?}", fsn.len(), &fsn[..fsn.len().min(60)]);
 }
 
@@ -377,7 +512,9 @@ fn snap(args: &[String]) {
     let d = 0.05;
     let shifting = std::env::var("NOSHIFT").is_err();
     let mut s = Solver::new(pipe(ppd, ld, 0.0), Method { shifting, ..Default::default() }).unwrap();
-    if let Err(e) = s.advance_to(t) { println!("ERR {e}"); }
+    if let Err(e) = s.advance_to(t) {
+        println!("ERR {e}");
+    }
     let p = s.particles();
     let (nx, ny) = (100usize, 24usize);
     let w = 5.0 * d / nx as f64;
@@ -391,7 +528,9 @@ fn snap(args: &[String]) {
         }
     }
     println!("t {} x from {} d, outlet at {} d, top wall at row {}", s.time(), x0, ld, (1.3 * d / hgt) as usize);
-    for row in g.iter().rev() { println!("|{}|", row.iter().collect::<String>()); }
+    for row in g.iter().rev() {
+        println!("|{}|", row.iter().collect::<String>());
+    }
     let o = s.outputs();
     let loose = (0..p.x.len()).filter(|&i| p.x[i] > (ld - 3.0) * d && p.x[i] < (ld - 0.5) * d && p.y[i] > 0.65 * d).count();
     println!("LOOSE {loose} {:?}", o);
@@ -422,8 +561,12 @@ fn nose(args: &[String]) {
         s.step().unwrap();
         let o = s.outputs();
         let xf = o.front_position;
-        if xf < to * l || o.time > 4.0 * ld * (d / g).sqrt() { break; }
-        if xf > from * l || o.steps % every != 0 { continue; }
+        if xf < to * l || o.time > 4.0 * ld * (d / g).sqrt() {
+            break;
+        }
+        if xf > from * l || o.steps % every != 0 {
+            continue;
+        }
         let pp = s.particles();
         let (divr, div) = s.last_step_fields();
         let (dvu, dvv) = s.last_step_velocity_change();
@@ -452,14 +595,31 @@ fn nose(args: &[String]) {
             }
         }
         if x1 < l {
-            println!("layer 2-4 d behind: kinematic h/d {:.4} hydraulic (bottom row) h/d {:.4}", nk as f64 * s.particle_volume() / (x1 - x0) / d, hp / nb.max(1) as f64 / d);
+            println!(
+                "layer 2-4 d behind: kinematic h/d {:.4} hydraulic (bottom row) h/d {:.4}",
+                nk as f64 * s.particle_volume() / (x1 - x0) / d,
+                hp / nb.max(1) as f64 / d
+            );
         }
         let s_est = -(ptop + 0.5 * rho * c * c);
         ptop_acc.push(s_est);
-        println!("t {:.4} step {} xf/d {:.3} Fr {:.3} pce {:.1} ptop(wall) {:.1} -rho c^2/2 {:.1} suction {:.1}", o.time, o.steps, xf / d, o.froude_number, o.closed_end_pressure, ptop, -0.5 * rho * c * c, s_est);
-        let mut idx: Vec<usize> = (0..pp.x.len()).filter(|&i| pp.x[i] > xf - 4.0 * dx && pp.x[i] < xf + 4.0 * dx && pp.y[i] > d - 3.6 * dy).collect();
+        println!(
+            "t {:.4} step {} xf/d {:.3} Fr {:.3} pce {:.1} ptop(wall) {:.1} -rho c^2/2 {:.1} suction {:.1}",
+            o.time,
+            o.steps,
+            xf / d,
+            o.froude_number,
+            o.closed_end_pressure,
+            ptop,
+            -0.5 * rho * c * c,
+            s_est
+        );
+        let mut idx: Vec<usize> =
+            (0..pp.x.len()).filter(|&i| pp.x[i] > xf - 4.0 * dx && pp.x[i] < xf + 4.0 * dx && pp.y[i] > d - 3.6 * dy).collect();
         idx.sort_by(|&a, &b| (pp.y[b] - pp.y[a]).signum().partial_cmp(&0.0).unwrap().then(pp.x[a].partial_cmp(&pp.x[b]).unwrap()));
-        idx.sort_by(|&a, &b| ((d - pp.y[a]) / dy).floor().partial_cmp(&((d - pp.y[b]) / dy).floor()).unwrap().then(pp.x[a].partial_cmp(&pp.x[b]).unwrap()));
+        idx.sort_by(|&a, &b| {
+            ((d - pp.y[a]) / dy).floor().partial_cmp(&((d - pp.y[b]) / dy).floor()).unwrap().then(pp.x[a].partial_cmp(&pp.x[b]).unwrap())
+        });
         for &i in &idx {
             let (ur, vr) = (pp.u[i] + c, pp.v[i]);
             let ul = (ur * ur + vr * vr).sqrt().max(1e-12);

@@ -68,11 +68,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let fail = r.failure.clone().unwrap_or_default();
         println!(
             "| {} | {:.4} | {:.4} | {paper} | {:.3} | {:.2} | {:.2} / {:.2} / {:.2} | {:.1} |{}",
-            r.angle, r.froude, r.froude_depth, r.depth_ratio, r.arrival, r.thirds[0], r.thirds[1], r.thirds[2], r.wall,
+            r.angle,
+            r.froude,
+            r.froude_depth,
+            r.depth_ratio,
+            r.arrival,
+            r.thirds[0],
+            r.thirds[1],
+            r.thirds[2],
+            r.wall,
             if fail.is_empty() { String::new() } else { format!(" failed: {fail}") }
         );
-        writeln!(csv, "{},{},{},{},{},{},{},{},{},\"{}\"", r.angle, r.froude, r.froude_depth, r.depth_ratio, r.arrival,
-            r.thirds[0], r.thirds[1], r.thirds[2], r.wall, fail.replace('"', "'"))?;
+        writeln!(
+            csv,
+            "{},{},{},{},{},{},{},{},{},\"{}\"",
+            r.angle,
+            r.froude,
+            r.froude_depth,
+            r.depth_ratio,
+            r.arrival,
+            r.thirds[0],
+            r.thirds[1],
+            r.thirds[2],
+            r.wall,
+            fail.replace('"', "'")
+        )?;
     }
     if fonts {
         chart(&rows)?;
@@ -164,11 +184,7 @@ fn chart(rows: &[Row]) -> Result<(), Box<dyn std::error::Error>> {
     c.draw_series([0.23, 0.32].map(|f| TriangleMarker::new((90.0, f), 6, BLACK.filled())))?
         .label("plane bubble at 90°: symmetric 0.23, against a wall 0.32")
         .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, BLACK.filled()));
-    c.configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
+    c.configure_series_labels().position(SeriesLabelPosition::LowerLeft).background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
     root.present()?;
     Ok(())
 }

@@ -78,7 +78,12 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         if o.time >= next_print - 1e-12 {
             println!(
                 "{:8.3} {:10.4} {:12.4e} {:8.4} {:8.3} {:9} {:8.1}",
-                o.time, o.front_position, o.outflow_rate, o.froude_number, o.cavity_depth / height, o.particles,
+                o.time,
+                o.front_position,
+                o.outflow_rate,
+                o.froude_number,
+                o.cavity_depth / height,
+                o.particles,
                 started.elapsed().as_secs_f64()
             );
             next_print += 0.1 * t_theory;
@@ -86,8 +91,16 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         writeln!(
             csv,
             "{},{},{},{},{},{},{},{},{},{}",
-            o.time, o.front_position, o.front_speed, o.froude_number, o.froude_number_depth, o.cavity_depth,
-            o.outflow_rate, o.liquid_volume, o.closed_end_pressure, o.particles
+            o.time,
+            o.front_position,
+            o.front_speed,
+            o.froude_number,
+            o.froude_number_depth,
+            o.cavity_depth,
+            o.outflow_rate,
+            o.liquid_volume,
+            o.closed_end_pressure,
+            o.particles
         )?;
         series.push((o.time, o.front_position));
         history.push(o);

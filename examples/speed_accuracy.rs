@@ -42,9 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (key, value) = arg.split_once('=').ok_or("expected key=value")?;
         match key {
             "ppd" => resolutions = value.split(',').map(str::parse).collect::<Result<_, _>>()?,
-            "schemes" => {
-                schemes = value.split(',').map(|s| if s == "paper" { Scheme::Paper } else { Scheme::Corrected }).collect()
-            }
+            "schemes" => schemes = value.split(',').map(|s| if s == "paper" { Scheme::Paper } else { Scheme::Corrected }).collect(),
             "ratio" => ratio = value.parse()?,
             "shift" => shifts = value.split(',').map(str::parse).collect::<Result<_, _>>()?,
             "cones" => cones = value.split(',').map(|c| c != "off").collect(),
@@ -77,11 +75,33 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let fail = r.failure.clone().unwrap_or_default();
         println!(
             "| {:?} | {} | {} | {} | {:.1} | {} | {:.4} | {:.4} | {:.4} | {:.4} |{}",
-            r.scheme, r.shift, closed_end_run::on_off(r.cone), r.ppd, r.wall, r.steps, s.froude_passage, s.depth_ratio, s.flow_ratio, s.arrival_ratio,
+            r.scheme,
+            r.shift,
+            closed_end_run::on_off(r.cone),
+            r.ppd,
+            r.wall,
+            r.steps,
+            s.froude_passage,
+            s.depth_ratio,
+            s.flow_ratio,
+            s.arrival_ratio,
             closed_end_run::failed_suffix(&fail)
         );
-        writeln!(csv, "{:?},{},{},{},{},{},{},{},{},{},\"{}\"", r.scheme, r.shift, closed_end_run::on_off(r.cone), r.ppd, r.wall, r.steps, s.froude_passage,
-            s.depth_ratio, s.flow_ratio, s.arrival_ratio, fail.replace('"', "'"))?;
+        writeln!(
+            csv,
+            "{:?},{},{},{},{},{},{},{},{},{},\"{}\"",
+            r.scheme,
+            r.shift,
+            closed_end_run::on_off(r.cone),
+            r.ppd,
+            r.wall,
+            r.steps,
+            s.froude_passage,
+            s.depth_ratio,
+            s.flow_ratio,
+            s.arrival_ratio,
+            fail.replace('"', "'")
+        )?;
     }
     if plot::init_font() {
         chart(&rows, &variants, &name, ratio)?;
@@ -95,7 +115,9 @@ fn run(cfg: PipeConfig, method: Method) -> Row {
     let (series, wall, result) = closed_end_run::run_to_closed_end(&cfg, method);
     match result {
         Ok(steps) => Row { scheme, shift, cone, ppd, wall, steps, summary: Some(summary::summarize(&series, &cfg)), failure: None },
-        Err(e) => Row { scheme, shift, cone, ppd, wall, steps: series.last().map_or(0, |o| o.steps), summary: None, failure: Some(e.to_string()) },
+        Err(e) => {
+            Row { scheme, shift, cone, ppd, wall, steps: series.last().map_or(0, |o| o.steps), summary: None, failure: Some(e.to_string()) }
+        }
     }
 }
 
@@ -122,7 +144,8 @@ fn chart(rows: &[Row], variants: &[(Scheme, f64, bool)], name: &str, ratio: f64)
             .label(format!("{scheme:?}, shifting A = {shift}, contact cone {}", closed_end_run::on_off(cone)))
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
         c.draw_series(pts.iter().map(|p| {
-            EmptyElement::at((p.0, p.1)) + Circle::new((0, 0), 4, colour.filled())
+            EmptyElement::at((p.0, p.1))
+                + Circle::new((0, 0), 4, colour.filled())
                 + Text::new(format!("{}/d", p.2), (6, -14), ("sans-serif", 14))
         }))?;
     }

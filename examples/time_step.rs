@@ -74,11 +74,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let cone = closed_end_run::on_off(r.cone);
         println!(
             "| {} | {cone} | {} | {} | {:.1} | {:.4} | {:.4} | {:.4} |{}",
-            r.ppd, r.cfl, r.steps, r.wall, s.froude_passage, s.depth_ratio, s.arrival_ratio,
+            r.ppd,
+            r.cfl,
+            r.steps,
+            r.wall,
+            s.froude_passage,
+            s.depth_ratio,
+            s.arrival_ratio,
             closed_end_run::failed_suffix(&fail)
         );
-        writeln!(csv, "{},{cone},{},{},{},{},{},{},\"{}\"", r.ppd, r.cfl, r.steps, r.wall, s.froude_passage, s.depth_ratio,
-            s.arrival_ratio, fail.replace('"', "'"))?;
+        writeln!(
+            csv,
+            "{},{cone},{},{},{},{},{},{},\"{}\"",
+            r.ppd,
+            r.cfl,
+            r.steps,
+            r.wall,
+            s.froude_passage,
+            s.depth_ratio,
+            s.arrival_ratio,
+            fail.replace('"', "'")
+        )?;
     }
     if plot::init_font() {
         chart(&rows, &name, ratio, consistent)?;
@@ -109,7 +125,10 @@ fn chart(rows: &[Row], name: &str, ratio: f64, consistent: bool) -> Result<(), B
     root.fill(&WHITE)?;
     let mut c = ChartBuilder::on(&root)
         .caption(
-            format!("The nose against the time step: horizontal tube, L/d = {ratio}{}", if consistent { ", consistent source" } else { "" }),
+            format!(
+                "The nose against the time step: horizontal tube, L/d = {ratio}{}",
+                if consistent { ", consistent source" } else { "" }
+            ),
             ("sans-serif", 22),
         )
         .margin(12)
@@ -137,9 +156,11 @@ fn chart(rows: &[Row], name: &str, ratio: f64, consistent: bool) -> Result<(), B
                 .label(label)
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
         } else {
-            c.draw_series(DashedLineSeries::new(pts.iter().copied(), 6, 4, colour.stroke_width(2)))?
-                .label(label)
-                .legend(move |(x, y)| EmptyElement::at((x, y)) + PathElement::new([(0, 0), (6, 0)], colour.stroke_width(2)) + PathElement::new([(12, 0), (20, 0)], colour.stroke_width(2)));
+            c.draw_series(DashedLineSeries::new(pts.iter().copied(), 6, 4, colour.stroke_width(2)))?.label(label).legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new([(0, 0), (6, 0)], colour.stroke_width(2))
+                    + PathElement::new([(12, 0), (20, 0)], colour.stroke_width(2))
+            });
         }
         c.draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
     }

@@ -113,7 +113,20 @@ fn default_shift_tension() -> f64 {
 
 impl Default for Method {
     fn default() -> Self {
-        Method { scheme: Scheme::Corrected, shifting: true, consistent_source: false, shift_coefficient: crate::isph::SHIFT_A, shift_coefficient_tension_near_surface: crate::isph::SHIFT_A_TENSION_NEAR_SURFACE, shift_normal_removal: ShiftNormalRemoval::Surface, contact_cone: true, gradient_about_neighbour_fit: true, shift_speed: ShiftSpeed::Relative, cfl: 0.2, solver_tolerance: 1e-6, threads: 0 }
+        Method {
+            scheme: Scheme::Corrected,
+            shifting: true,
+            consistent_source: false,
+            shift_coefficient: crate::isph::SHIFT_A,
+            shift_coefficient_tension_near_surface: crate::isph::SHIFT_A_TENSION_NEAR_SURFACE,
+            shift_normal_removal: ShiftNormalRemoval::Surface,
+            contact_cone: true,
+            gradient_about_neighbour_fit: true,
+            shift_speed: ShiftSpeed::Relative,
+            cfl: 0.2,
+            solver_tolerance: 1e-6,
+            threads: 0,
+        }
     }
 }
 

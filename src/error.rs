@@ -15,12 +15,7 @@ pub enum Error {
         what: String,
     },
     /// The pressure Poisson solve did not reach its tolerance.
-    SolverFailed {
-        step: u64,
-        time: f64,
-        iterations: usize,
-        relative_residual: f64,
-    },
+    SolverFailed { step: u64, time: f64, iterations: usize, relative_residual: f64 },
     /// A saved state that this build cannot restore.
     BadState(String),
 }

@@ -6,13 +6,13 @@
 
 pub mod config;
 pub mod error;
+pub mod isph;
 pub mod observe;
 pub mod outputs;
-pub mod solver;
-pub mod vtk;
-pub mod isph;
 pub mod scene;
+pub mod solver;
 pub mod sph;
+pub mod vtk;
 
 pub mod ffi;
 

@@ -137,7 +137,11 @@ impl Observer {
         let mut window_advance = None;
         for &(t, x) in &self.history {
             furthest = furthest.min(x);
-            if window_advance.is_none() && t >= t0 && furthest < self.length && furthest - front > fastest * (now - t) + NOSE_JUMP * self.height {
+            if window_advance.is_none()
+                && t >= t0
+                && furthest < self.length
+                && furthest - front > fastest * (now - t) + NOSE_JUMP * self.height
+            {
                 window_advance = Some((furthest, now - t));
             }
         }
@@ -177,8 +181,7 @@ impl Observer {
             froude_number: speed / gd,
             froude_number_depth: self.depth_froude(depth, station - front),
             cavity_depth: depth,
-            liquid_volume: self.particle_volume
-                * x.iter().filter(|&&xi| (0.0..=self.length).contains(&xi)).count() as f64,
+            liquid_volume: self.particle_volume * x.iter().filter(|&&xi| (0.0..=self.length).contains(&xi)).count() as f64,
             closed_end_pressure: self.closed_end_pressure(x, p),
             time,
             ..Default::default()
@@ -518,8 +521,7 @@ mod tests {
     fn no_flux_through_a_shut_gate() {
         let c = PipeConfig { valve_opening: 0.0, ..cfg() };
         let dx = c.height / 20.0;
-        let (x, y): (Vec<f64>, Vec<f64>) =
-            (0..40).map(|i| (c.length - 2.0 * dx + 0.1 * i as f64 * dx, 0.5 * c.height)).unzip();
+        let (x, y): (Vec<f64>, Vec<f64>) = (0..40).map(|i| (c.length - 2.0 * dx + 0.1 * i as f64 * dx, 0.5 * c.height)).unzip();
         let u = vec![0.7; x.len()];
         let mut o = Observer::new(&c, dx, dx * dx);
         o.update(0.0, &x, &y, &u, &u, &u);

@@ -90,7 +90,17 @@ fn advance_outputs_and_state_round_trip() {
         let mut x = vec![0.0; n];
         let mut count = 99;
         assert_eq!(
-            pipe_isph_particles(sim, x.as_mut_ptr(), ptr::null_mut(), ptr::null_mut(), ptr::null_mut(), ptr::null_mut(), ptr::null_mut(), n, &mut count),
+            pipe_isph_particles(
+                sim,
+                x.as_mut_ptr(),
+                ptr::null_mut(),
+                ptr::null_mut(),
+                ptr::null_mut(),
+                ptr::null_mut(),
+                ptr::null_mut(),
+                n,
+                &mut count
+            ),
             PipeIsphStatus::Ok
         );
         assert_eq!(count, n);

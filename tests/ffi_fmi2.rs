@@ -64,9 +64,7 @@ impl Fmu {
             component_environment: &*log as *const Log as *mut c_void,
         });
         let guid = CString::new(guid).unwrap();
-        let c = unsafe {
-            fmi2Instantiate(c"test".as_ptr(), kind, guid.as_ptr(), c"".as_ptr(), &*functions, FMI2_FALSE, FMI2_FALSE)
-        };
+        let c = unsafe { fmi2Instantiate(c"test".as_ptr(), kind, guid.as_ptr(), c"".as_ptr(), &*functions, FMI2_FALSE, FMI2_FALSE) };
         let errors = log.messages.lock().unwrap().iter().map(|m| m.2.clone()).collect();
         if c.is_null() {
             (None, errors)

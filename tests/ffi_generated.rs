@@ -11,11 +11,7 @@ fn compare_or_update(path: &str, generated: &str, how: &str) {
         return;
     }
     let checked_in = std::fs::read_to_string(&path).unwrap_or_default();
-    assert!(
-        checked_in == generated,
-        "{} is out of date: regenerate it with {how}",
-        path.display()
-    );
+    assert!(checked_in == generated, "{} is out of date: regenerate it with {how}", path.display());
 }
 
 #[test]
@@ -44,11 +40,7 @@ pub fn generate_header() -> String {
 
 #[test]
 fn c_header_is_up_to_date() {
-    compare_or_update(
-        "include/pipe_isph.h",
-        &generate_header(),
-        "PIPE_ISPH_UPDATE=1 cargo test --release --test ffi_generated",
-    );
+    compare_or_update("include/pipe_isph.h", &generate_header(), "PIPE_ISPH_UPDATE=1 cargo test --release --test ffi_generated");
 }
 
 #[test]

@@ -35,7 +35,10 @@ fn a_diverging_run_names_step_and_quantity() {
         Error::Diverged { step, time, what } => {
             assert!(*step > 0 && *time > 0.0);
             assert!(what.contains("particle") && what.contains(" m"), "{what}");
-            assert!(["speed", "velocity", "position", "pressure", "wall", "neighbours", "spread"].iter().any(|q| what.contains(q)), "{what}");
+            assert!(
+                ["speed", "velocity", "position", "pressure", "wall", "neighbours", "spread"].iter().any(|q| what.contains(q)),
+                "{what}"
+            );
         }
         Error::SolverFailed { step, iterations, relative_residual, .. } => {
             assert!(*step > 0);

@@ -73,7 +73,8 @@ fn gradient_about_the_neighbours_fit_is_exact_and_blind_to_a_spike() {
         below_surface += 1;
         let nbs = cells.of(i);
         let (m, _) = op::correction_inverse(nbs, vol);
-        let about = |fi: f64, f: &dyn Fn(usize) -> f64| op::apply(&m, op::gradient_sum(nbs, vol, op::neighbour_fit(nbs, f).unwrap_or(fi), f));
+        let about =
+            |fi: f64, f: &dyn Fn(usize) -> f64| op::apply(&m, op::gradient_sum(nbs, vol, op::neighbour_fit(nbs, f).unwrap_or(fi), f));
         let g = about(f(i), &f);
         worst_exact = worst_exact.max(((g[0] - 2.0).powi(2) + (g[1] + 3.0).powi(2)).sqrt());
         // a spike of 1 at i on top of the linear field

@@ -27,8 +27,12 @@ fn a_shift_coefficient_out_of_range_is_refused() {
     for a in [-1.0, 11.0, f64::NAN] {
         let e = Solver::new(SceneConfig::Tank(cfg.clone()), Method { shift_coefficient: a, ..Default::default() }).err();
         assert!(matches!(e, Some(pipe_isph::Error::InvalidConfig(ref m)) if m.contains("shift_coefficient")), "A = {a}: {e:?}");
-        let e = Solver::new(SceneConfig::Tank(cfg.clone()), Method { shift_coefficient_tension_near_surface: a, ..Default::default() }).err();
-        assert!(matches!(e, Some(pipe_isph::Error::InvalidConfig(ref m)) if m.contains("shift_coefficient_tension_near_surface")), "A in tension = {a}: {e:?}");
+        let e =
+            Solver::new(SceneConfig::Tank(cfg.clone()), Method { shift_coefficient_tension_near_surface: a, ..Default::default() }).err();
+        assert!(
+            matches!(e, Some(pipe_isph::Error::InvalidConfig(ref m)) if m.contains("shift_coefficient_tension_near_surface")),
+            "A in tension = {a}: {e:?}"
+        );
     }
 }
 

@@ -35,10 +35,18 @@ pub fn tube(ppd: u32, ratio: f64) -> PipeConfig {
 
 /// "on" / "off" for a switch in the tables and progress lines.
 pub fn on_off(b: bool) -> &'static str {
-    if b { "on" } else { "off" }
+    if b {
+        "on"
+    } else {
+        "off"
+    }
 }
 
 /// What a table row appends after its cells: nothing, or " failed: <why>".
 pub fn failed_suffix(failure: &str) -> String {
-    if failure.is_empty() { String::new() } else { format!(" failed: {failure}") }
+    if failure.is_empty() {
+        String::new()
+    } else {
+        format!(" failed: {failure}")
+    }
 }

@@ -85,7 +85,11 @@ pub fn pressure_snapshot(path: &Path, parts: &Particles<'_>, length: f64, height
         chart.configure_mesh().disable_mesh().x_desc("x [m]").y_desc("y [m]").draw()?;
         let radius = if k == 0 { 1 } else { 2 };
         chart.draw_series(
-            parts.x.iter().zip(parts.y).zip(parts.p)
+            parts
+                .x
+                .iter()
+                .zip(parts.y)
+                .zip(parts.p)
                 .filter(|((&x, _), _)| x >= x0 && x <= x1)
                 .map(|((&x, &y), &p)| Circle::new((x, y), radius, colour(p).filled())),
         )?;

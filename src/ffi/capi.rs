@@ -153,8 +153,7 @@ unsafe fn name_of<'a>(name: *const c_char) -> Result<&'a str, Fail> {
 
 fn settable(name: &str) -> Result<&'static vars::Variable, Fail> {
     vars::by_name(name).filter(|v| v.causality != Causality::Output).ok_or_else(|| {
-        let names: Vec<_> =
-            vars::VARIABLES.iter().filter(|v| v.causality != Causality::Output).map(|v| v.name).collect();
+        let names: Vec<_> = vars::VARIABLES.iter().filter(|v| v.causality != Causality::Output).map(|v| v.name).collect();
         arg(format!("unknown parameter {name:?}; known: {}", names.join(", ")))
     })
 }

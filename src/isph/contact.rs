@@ -32,7 +32,17 @@ impl ContactCone {
     /// has no component across the tube (a vertical tube: the cavity need not ride the top
     /// wall there).
     #[allow(clippy::too_many_arguments)]
-    pub fn find(x: &[f64], y: &[f64], free_surface: &[u8], nose: f64, d: f64, l: f64, dy: f64, gravity: [f64; 2], rho: f64) -> Option<ContactCone> {
+    pub fn find(
+        x: &[f64],
+        y: &[f64],
+        free_surface: &[u8],
+        nose: f64,
+        d: f64,
+        l: f64,
+        dy: f64,
+        gravity: [f64; 2],
+        rho: f64,
+    ) -> Option<ContactCone> {
         let g = gravity[0].hypot(gravity[1]);
         if !(gravity[1] < -1e-6 * g) || !(nose < l - d) {
             return None;

@@ -131,17 +131,13 @@ impl Ppe {
             let alpha = rz / dq;
             {
                 let (sol, r, z, d, q, diag) = (&mut self.sol, &mut self.r, &mut self.z, &self.d, &self.q, &self.diag);
-                sol[..n]
-                    .par_iter_mut()
-                    .zip(r[..n].par_iter_mut())
-                    .zip(z[..n].par_iter_mut())
-                    .enumerate()
-                    .with_min_len(MIN_LEN)
-                    .for_each(|(i, ((xi, ri), zi))| {
+                sol[..n].par_iter_mut().zip(r[..n].par_iter_mut()).zip(z[..n].par_iter_mut()).enumerate().with_min_len(MIN_LEN).for_each(
+                    |(i, ((xi, ri), zi))| {
                         *xi += alpha * d[i];
                         *ri -= alpha * q[i];
                         *zi = *ri / diag[i];
-                    });
+                    },
+                );
             }
             let rz_new = par::sum(&mut self.partials, n, |i| self.r[i] * self.z[i]);
             rr = par::sum(&mut self.partials, n, |i| self.r[i] * self.r[i]);
@@ -244,7 +240,6 @@ fn chunk_sum(partials: &mut Vec<f64>, n: usize, f: impl Fn(std::ops::Range<usize
     partials[..chunks].iter().sum()
 }
 
-
 /// The two-level preconditioned CG: the rows copied contiguous, the aggregates, A P, the
 /// factorised coarse matrix and the CG vectors; reused step after step (grow only).
 #[derive(Default, Clone)]
@@ -318,8 +313,7 @@ fn dense_dot(a: &[f64], b: &[f64]) -> f64 {
     (s[0] + s[1]) + (s[2] + s[3]) + t
 }
 
-impl Ppe {
-}
+impl Ppe {}
 
 /// Borrowed compressed rows (ptr, col, val).
 #[derive(Clone, Copy)]

@@ -208,7 +208,9 @@ impl Stepper {
             SearchError::Extent(w, h) => diverged(format!("particles spread over {w:.3e} × {h:.3e} m")),
             SearchError::Crowded(i) => diverged(format!(
                 "particle {i} at ({:.5}, {:.5}) m has more than {} neighbours (particles clustered)",
-                fl.x[i], fl.y[i], crate::sph::neighbours::MAX_NEIGHBOURS
+                fl.x[i],
+                fl.y[i],
+                crate::sph::neighbours::MAX_NEIGHBOURS
             )),
         })?;
         let t1 = Instant::now();
@@ -350,7 +352,12 @@ impl Stepper {
             let ppe = &mut self.ppe;
             let stride = crate::sph::neighbours::MAX_NEIGHBOURS;
             let src_coef = -rho / dt;
-            let (diag, rhs, sol, count) = (SharedMut(ppe.diag.as_mut_ptr()), SharedMut(ppe.rhs.as_mut_ptr()), SharedMut(ppe.sol.as_mut_ptr()), SharedMut(ppe.count.as_mut_ptr()));
+            let (diag, rhs, sol, count) = (
+                SharedMut(ppe.diag.as_mut_ptr()),
+                SharedMut(ppe.rhs.as_mut_ptr()),
+                SharedMut(ppe.sol.as_mut_ptr()),
+                SharedMut(ppe.count.as_mut_ptr()),
+            );
             let (cols, vals) = (SharedMut(ppe.cols.as_mut_ptr()), SharedMut(ppe.vals.as_mut_ptr()));
             let p_old = &fl.p;
             (0..nu).into_par_iter().with_min_len(256).for_each(|r| {
@@ -489,8 +496,8 @@ impl Stepper {
                 };
                 // in tension next to the free surface (round the nose's stagnation point) its own
                 // coefficient
-                let tension_at_surface = ap[i] + p_h(fl.x[i], fl.y[i]) < 0.0
-                    && cells.of(i).iter().any(|nb| (nb.j as usize) < nf && fs[nb.j as usize] != 0);
+                let tension_at_surface =
+                    ap[i] + p_h(fl.x[i], fl.y[i]) < 0.0 && cells.of(i).iter().any(|nb| (nb.j as usize) < nf && fs[nb.j as usize] != 0);
                 let a = if tension_at_surface { prm.shift_coefficient_tension_near_surface } else { prm.shift_coefficient };
                 let dcoef = a * h * speed * dt;
                 if dcoef == 0.0 {
@@ -563,10 +570,17 @@ impl Stepper {
                         let (d1, t1) = w.local(*x, *y);
                         if d0 >= 0.0 && d1 < 0.0 && t1 >= w.lo && t1 <= w.hi {
                             if -d1 > dx {
-                                return Some((i, format!(
-                                    "particle {i} went through a wall: from ({:.5}, {:.5}) to ({:.5}, {:.5}) m, {:.2} dx behind it",
-                                    fl.x[i], fl.y[i], *x, *y, -d1 / dx
-                                )));
+                                return Some((
+                                    i,
+                                    format!(
+                                        "particle {i} went through a wall: from ({:.5}, {:.5}) to ({:.5}, {:.5}) m, {:.2} dx behind it",
+                                        fl.x[i],
+                                        fl.y[i],
+                                        *x,
+                                        *y,
+                                        -d1 / dx
+                                    ),
+                                ));
                             }
                             let (mx, my) = w.mirror(*x, *y);
                             let (mu, mv) = w.mirror_velocity(*u, *v);
@@ -585,10 +599,13 @@ impl Stepper {
                         return Some((i, format!("velocity of particle {i} at ({:.5}, {:.5}) m is not finite", fl.x[i], fl.y[i])));
                     }
                     if sp > runaway {
-                        return Some((i, format!(
-                            "speed of particle {i} at ({:.5}, {:.5}) m is {sp:.3e} m/s, above the runaway limit {runaway:.3e} m/s",
-                            *x, *y
-                        )));
+                        return Some((
+                            i,
+                            format!(
+                                "speed of particle {i} at ({:.5}, {:.5}) m is {sp:.3e} m/s, above the runaway limit {runaway:.3e} m/s",
+                                *x, *y
+                            ),
+                        ));
                     }
                     None
                 })
@@ -653,25 +670,29 @@ impl Stepper {
             v.clear();
             v.resize(nf, 0.0);
         }
-        self.cs.par_iter_mut().zip(self.csx.par_iter_mut().zip(self.csy.par_iter_mut())).enumerate().with_min_len(256).for_each(|(i, (s, (sx, sy)))| {
-            let (v, g) = cone.at(fl.x[i], fl.y[i]);
-            (*s, *sx, *sy) = (v, g[0], g[1]);
-        });
+        self.cs.par_iter_mut().zip(self.csx.par_iter_mut().zip(self.csy.par_iter_mut())).enumerate().with_min_len(256).for_each(
+            |(i, (s, (sx, sy)))| {
+                let (v, g) = cone.at(fl.x[i], fl.y[i]);
+                (*s, *sx, *sy) = (v, g[0], g[1]);
+            },
+        );
         // S is even across the top wall (its apex lies on it), so ghosts copy it and mirror ∇S
         copy_onto_ghosts(&self.gsrc, &mut self.cs);
         mirror_onto_ghosts(geo, &self.gsrc, &self.gkind, &mut self.csx, &mut self.csy);
         let (cells, cs, csx, csy, minv, fs) = (&self.cells, &self.cs, &self.csx, &self.csy, &self.minv, &self.fs);
         let reach = cone.r0 + k.support;
         let fit = prm.gradient_about_fit;
-        self.cb.par_iter_mut().zip(self.cgx.par_iter_mut().zip(self.cgy.par_iter_mut())).enumerate().with_min_len(256).for_each(|(i, (b, (gx, gy)))| {
-            if cone.within(fl.x[i], fl.y[i], reach) {
-                let nbs = cells.of(i);
-                // the corrector's own gradient, so that G(p̃ − S) + ∇S is what it applies
-                let gd = corrected_gradient(nbs, vol, &minv[i], cs[i], |j| cs[j], fit && fs[i] == 0);
-                (*gx, *gy) = (csx[i] - gd[0], csy[i] - gd[1]);
-                *b = op::divergence(nbs, vol, csx[i], csy[i], csx, csy, Some(&minv[i])) - op::laplacian(nbs, vol, cs[i], |j| cs[j]);
-            }
-        });
+        self.cb.par_iter_mut().zip(self.cgx.par_iter_mut().zip(self.cgy.par_iter_mut())).enumerate().with_min_len(256).for_each(
+            |(i, (b, (gx, gy)))| {
+                if cone.within(fl.x[i], fl.y[i], reach) {
+                    let nbs = cells.of(i);
+                    // the corrector's own gradient, so that G(p̃ − S) + ∇S is what it applies
+                    let gd = corrected_gradient(nbs, vol, &minv[i], cs[i], |j| cs[j], fit && fs[i] == 0);
+                    (*gx, *gy) = (csx[i] - gd[0], csy[i] - gd[1]);
+                    *b = op::divergence(nbs, vol, csx[i], csy[i], csx, csy, Some(&minv[i])) - op::laplacian(nbs, vol, cs[i], |j| cs[j]);
+                }
+            },
+        );
         Some(cone)
     }
 

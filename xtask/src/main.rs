@@ -282,11 +282,8 @@ fn test() -> ExitCode {
         results.push((name, r, t.elapsed()));
         ok
     };
-    step(
-        "cargo test --release --workspace",
-        &mut || run(Command::new(cargo()).args(["test", "--release", "--workspace"])),
-        &mut results,
-    );
+    step("cargo fmt --check (rustfmt.toml)", &mut || run(Command::new(cargo()).args(["fmt", "--all", "--check"])), &mut results);
+    step("cargo test --release --workspace", &mut || run(Command::new(cargo()).args(["test", "--release", "--workspace"])), &mut results);
     let have_fmu = step("cargo xtask fmu", &mut fmu, &mut results);
     let have_venv = step("python venv (tests/python/requirements.txt)", &mut ensure_venv, &mut results);
     if have_venv {

@@ -201,17 +201,10 @@ fn real(v: f64) -> String {
 
 fn scalar(v: &Variable) -> ScalarVariable {
     let ty = match v.ty {
-        Type::Real => TypeXml::Real(RealXml {
-            unit: v.unit,
-            start: v.start.map(real),
-            min: v.min.map(real),
-            max: v.max.map(real),
-        }),
-        Type::Integer => TypeXml::Integer(IntegerXml {
-            start: v.start.map(|s| s as i64),
-            min: v.min.map(|s| s as i64),
-            max: v.max.map(|s| s as i64),
-        }),
+        Type::Real => TypeXml::Real(RealXml { unit: v.unit, start: v.start.map(real), min: v.min.map(real), max: v.max.map(real) }),
+        Type::Integer => {
+            TypeXml::Integer(IntegerXml { start: v.start.map(|s| s as i64), min: v.min.map(|s| s as i64), max: v.max.map(|s| s as i64) })
+        }
         Type::Boolean => TypeXml::Boolean(BooleanXml { start: v.start.map(|s| s != 0.0) }),
     };
     ScalarVariable {
@@ -281,10 +274,7 @@ fn model_description() -> ModelDescription {
                 .collect(),
         },
         log_categories: LogCategories {
-            categories: vars::LOG_CATEGORIES
-                .iter()
-                .map(|(name, description)| Category { name, description })
-                .collect(),
+            categories: vars::LOG_CATEGORIES.iter().map(|(name, description)| Category { name, description }).collect(),
         },
         default_experiment: DefaultExperiment {
             start: real(vars::DEFAULT_START_TIME),
@@ -292,7 +282,10 @@ fn model_description() -> ModelDescription {
             step: real(vars::DEFAULT_STEP_SIZE),
         },
         model_variables: ModelVariables { variables: vars::VARIABLES.iter().map(scalar).collect() },
-        model_structure: ModelStructure { outputs: Unknowns { unknowns: outputs }, initial_unknowns: Unknowns { unknowns: initial_unknowns } },
+        model_structure: ModelStructure {
+            outputs: Unknowns { unknowns: outputs },
+            initial_unknowns: Unknowns { unknowns: initial_unknowns },
+        },
     }
 }
 

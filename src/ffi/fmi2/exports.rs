@@ -75,10 +75,7 @@ unsafe fn string(s: fmi2String, what: &str) -> Res<String> {
     if s.is_null() {
         return Err(Failure::error(format!("{what} is NULL")));
     }
-    CStr::from_ptr(s)
-        .to_str()
-        .map(str::to_owned)
-        .map_err(|_| Failure::error(format!("{what} is not valid UTF-8")))
+    CStr::from_ptr(s).to_str().map(str::to_owned).map_err(|_| Failure::error(format!("{what} is not valid UTF-8")))
 }
 
 unsafe fn fmu_state<'a>(s: fmi2FMUstate) -> Res<&'a mut FmuState> {
@@ -113,10 +110,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     categories: *const fmi2String,
 ) -> fmi2Status {
     guard(c, "fmi2SetDebugLogging", allowed::SET_DEBUG_LOGGING, |i| {
-        let cats = slice(categories, nCategories, "categories")?
-            .iter()
-            .map(|&s| string(s, "a category"))
-            .collect::<Res<Vec<_>>>()?;
+        let cats = slice(categories, nCategories, "categories")?.iter().map(|&s| string(s, "a category")).collect::<Res<Vec<_>>>()?;
         i.set_debug_logging(loggingOn != FMI2_FALSE, &cats)
     })
 }
@@ -139,23 +133,14 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let f = &*functions;
         let name = if instanceName.is_null() { CString::default() } else { CStr::from_ptr(instanceName).to_owned() };
         let refuse = |message: &str| {
-            call_logger(
-                f.logger,
-                f.component_environment,
-                &name,
-                FMI2_ERROR,
-                "logStatusError",
-                &format!("fmi2Instantiate: {message}"),
-            );
+            call_logger(f.logger, f.component_environment, &name, FMI2_ERROR, "logStatusError", &format!("fmi2Instantiate: {message}"));
             ptr::null_mut()
         };
         if name.as_bytes().is_empty() {
             return refuse("instanceName must be a non-empty string");
         }
         if fmuType != FMI2_CO_SIMULATION {
-            return refuse(&format!(
-                "fmuType {fmuType} is not supported: this FMU implements Co-Simulation (fmi2CoSimulation = 1) only"
-            ));
+            return refuse(&format!("fmuType {fmuType} is not supported: this FMU implements Co-Simulation (fmi2CoSimulation = 1) only"));
         }
         if fmuGUID.is_null() {
             return refuse("fmuGUID is NULL");
@@ -258,12 +243,7 @@ unsafe fn set_values<T: Copy>(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetReal(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Real,
-) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status {
     guard(c, "fmi2GetReal", allowed::GET, |i| {
         get_values(i, vr, nvr, value, Type::Real, |v| match v {
             Value::Real(x) => x,
@@ -303,12 +283,7 @@ pub unsafe extern "C" fn fmi2GetBoolean(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetString(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2String,
-) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2String) -> fmi2Status {
     guard(c, "fmi2GetString", allowed::GET, |_| {
         let vrs = slice(vr, nvr, "vr")?;
         slice_mut(value, nvr, "value")?;
@@ -320,12 +295,7 @@ pub unsafe extern "C" fn fmi2GetString(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetReal(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Real,
-) -> fmi2Status {
+pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status {
     guard(c, "fmi2SetReal", allowed::SET, |i| set_values(i, vr, nvr, value, Value::Real))
 }
 
@@ -402,11 +372,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2F
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
-    c: fmi2Component,
-    FMUstate: fmi2FMUstate,
-    size: *mut usize,
-) -> fmi2Status {
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, FMUstate: fmi2FMUstate, size: *mut usize) -> fmi2Status {
     guard(c, "fmi2SerializedFMUstateSize", allowed::FMU_STATE, |_| {
         if size.is_null() {
             return Err(Failure::error("size is NULL"));
@@ -574,11 +540,7 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKind, 
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetIntegerStatus(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Integer,
-) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
     guard(c, "fmi2GetIntegerStatus", allowed::GET_STATUS, |_| {
         check_kind(s)?;
         out(value)?;
@@ -587,11 +549,7 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetBooleanStatus(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
     guard(c, "fmi2GetBooleanStatus", allowed::GET_STATUS, |_| {
         check_kind(s)?;
         let v = out(value)?;
@@ -607,11 +565,7 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetStringStatus(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2String,
-) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status {
     guard(c, "fmi2GetStringStatus", allowed::GET_STATUS, |_| {
         check_kind(s)?;
         let v = out(value)?;

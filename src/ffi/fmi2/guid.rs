@@ -4,11 +4,7 @@
 //! carries the same constant that the description prints, so fmi2Instantiate can refuse a
 //! description from another build.
 
-const SOURCES: &[&str] = &[
-    include_str!("variables.rs"),
-    include_str!("description.rs"),
-    env!("CARGO_PKG_VERSION"),
-];
+const SOURCES: &[&str] = &[include_str!("variables.rs"), include_str!("description.rs"), env!("CARGO_PKG_VERSION")];
 
 /// FNV-1a over all sources, 64 bits, from a given offset basis.
 const fn fnv1a(mut h: u64) -> u64 {

@@ -47,16 +47,10 @@ pub mod allowed {
     pub const EXIT_INIT: u32 = m(InitializationMode);
     pub const TERMINATE: u32 = m(StepComplete) | m(StepFailed);
     pub const RESET: u32 = ANY_BUT_FATAL;
-    pub const GET: u32 =
-        m(InitializationMode) | m(StepComplete) | m(StepFailed) | m(StepCanceled) | m(Terminated) | m(Error);
+    pub const GET: u32 = m(InitializationMode) | m(StepComplete) | m(StepFailed) | m(StepCanceled) | m(Terminated) | m(Error);
     pub const SET: u32 = m(Instantiated) | m(InitializationMode) | m(StepComplete);
-    pub const FMU_STATE: u32 = m(Instantiated)
-        | m(InitializationMode)
-        | m(StepComplete)
-        | m(StepFailed)
-        | m(StepCanceled)
-        | m(Terminated)
-        | m(Error);
+    pub const FMU_STATE: u32 =
+        m(Instantiated) | m(InitializationMode) | m(StepComplete) | m(StepFailed) | m(StepCanceled) | m(Terminated) | m(Error);
     pub const DIRECTIONAL_DERIVATIVE: u32 = GET;
     pub const SET_INPUT_DERIVATIVES: u32 = m(Instantiated) | m(InitializationMode) | m(StepComplete);
     pub const GET_OUTPUT_DERIVATIVES: u32 = m(StepComplete) | m(StepFailed) | m(StepCanceled) | m(Terminated) | m(Error);
@@ -118,9 +112,7 @@ impl Params {
             (vr::PARTICLES_PER_HEIGHT, Value::Integer(n)) => self.pipe.particles_per_height = n as u32,
             (vr::DENSITY, Value::Real(x)) => self.pipe.density = x,
             (vr::GRAVITY, Value::Real(x)) => self.pipe.gravity = x,
-            (vr::SCHEME, Value::Integer(n)) => {
-                self.method.scheme = if n == vars::SCHEME_PAPER { Scheme::Paper } else { Scheme::Corrected }
-            }
+            (vr::SCHEME, Value::Integer(n)) => self.method.scheme = if n == vars::SCHEME_PAPER { Scheme::Paper } else { Scheme::Corrected },
             (vr::SHIFTING, Value::Boolean(b)) => self.method.shifting = b,
             (vr::CONTACT_CONE, Value::Boolean(b)) => self.method.contact_cone = b,
             (vr::CFL, Value::Real(x)) => self.method.cfl = x,
@@ -283,9 +275,7 @@ pub fn serialize_state(s: &FmuState) -> Res<Vec<u8>> {
     let mut out = SERIAL_MAGIC.to_vec();
     out.extend_from_slice(&SERIAL_VERSION.to_le_bytes());
     out.extend_from_slice(GUID.as_bytes());
-    let body = bincode_options()
-        .serialize(&s.snap)
-        .map_err(|e| Failure::error(format!("cannot serialize the FMU state: {e}")))?;
+    let body = bincode_options().serialize(&s.snap).map_err(|e| Failure::error(format!("cannot serialize the FMU state: {e}")))?;
     out.extend_from_slice(&body);
     Ok(out)
 }
@@ -298,9 +288,7 @@ pub fn deserialize_state(bytes: &[u8]) -> Res<FmuState> {
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().unwrap());
     if version != SERIAL_VERSION {
-        return Err(Failure::error(format!(
-            "serialized FMU state has format version {version}, this FMU reads version {SERIAL_VERSION}"
-        )));
+        return Err(Failure::error(format!("serialized FMU state has format version {version}, this FMU reads version {SERIAL_VERSION}")));
     }
     if &bytes[12..head] != GUID.as_bytes() {
         return Err(Failure::error("serialized FMU state was written by an FMU with another GUID"));
@@ -334,8 +322,7 @@ pub struct Instance {
 }
 
 const ALL_CATEGORIES: u32 = (1 << vars::LOG_CATEGORIES.len()) - 1;
-const DEFAULT_CATEGORIES: u32 =
-    (1 << Category::Error as u32) | (1 << Category::Warning as u32) | (1 << Category::Discard as u32);
+const DEFAULT_CATEGORIES: u32 = (1 << Category::Error as u32) | (1 << Category::Warning as u32) | (1 << Category::Discard as u32);
 
 impl Instance {
     pub fn new(name: CString, functions: &fmi2CallbackFunctions, logging_on: bool) -> Instance {
@@ -536,10 +523,7 @@ impl Instance {
         match var.causality {
             Causality::Output => return Err(Failure::error(format!("{} is an output and cannot be set", var.name))),
             Causality::Parameter if self.state == MState::StepComplete => {
-                return Err(Failure::error(format!(
-                    "{} is a fixed parameter: set it before fmi2ExitInitializationMode",
-                    var.name
-                )))
+                return Err(Failure::error(format!("{} is a fixed parameter: set it before fmi2ExitInitializationMode", var.name)))
             }
             _ => {}
         }
@@ -571,9 +555,7 @@ impl Instance {
         }
         let now = self.now();
         if (tc - now).abs() > 1e-9 * now.abs().max(1.0) {
-            return Err(Failure::error(format!(
-                "currentCommunicationPoint {tc} differs from the FMU's time {now}"
-            )));
+            return Err(Failure::error(format!("currentCommunicationPoint {tc} differs from the FMU's time {now}")));
         }
         let target = tc + h;
         if let Some(stop) = self.stop_time {
@@ -611,10 +593,7 @@ impl Instance {
                 self.last_do_step_status = FMI2_DISCARD;
                 Err(Failure {
                     status: FMI2_DISCARD,
-                    message: format!(
-                        "step from {tc} to {target} discarded: {e}; last successful time {}",
-                        t0 + self.last_successful_time
-                    ),
+                    message: format!("step from {tc} to {target} discarded: {e}; last successful time {}", t0 + self.last_successful_time),
                 })
             }
             Err(e) => Err(Failure::error(e.to_string())),
@@ -660,9 +639,7 @@ impl Instance {
                         .map_err(|e| Failure::error(format!("cannot rebuild the solver of the saved state: {e}")))?,
                 };
                 solver.restore_state(bytes).map_err(|e| Failure::error(e.to_string()))?;
-                solver
-                    .set_valve_opening(snap.params.pipe.valve_opening)
-                    .map_err(|e| Failure::error(e.to_string()))?;
+                solver.set_valve_opening(snap.params.pipe.valve_opening).map_err(|e| Failure::error(e.to_string()))?;
                 Some(solver)
             }
         };
