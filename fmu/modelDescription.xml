@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="pipe_isph" guid="{4693571c-6851-bc52-c0f5-b8518bb73a0d}" description="ISPH simulation of the emptying of a closed 2D tube after its end is opened (Benjamin's cavity, Fr = 1/2)" version="0.1.0" generationTool="pipe_isph (src/ffi/fmi2/description.rs)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="pipe_isph" guid="{91d7e262-414f-1e30-204d-751165344d4d}" description="ISPH simulation of the emptying of a closed 2D tube after its end is opened (Benjamin's cavity, Fr = 1/2)" version="0.1.0" generationTool="pipe_isph (src/ffi/fmi2/description.rs)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="pipe_isph" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
