@@ -276,7 +276,9 @@ struct TwoLevel {
 }
 
 /// Most coarse columns in a row of A P (cells of 2 dx around a support of 3 dx: ≤ 4 × 4).
-const AP_STRIDE: usize = 32;
+/// Not a power of two: with 32 every row began on the same few cache sets, and the
+/// preconditioner's A P pass and the A_c assembly ran 2× slower (docs/performance.md).
+const AP_STRIDE: usize = 24;
 /// Coarse-index window of the bitmap merge of a row of A P.
 const AP_WINDOW: usize = 256;
 
@@ -568,13 +570,13 @@ impl TwoLevel {
     }
 
     /// z = M⁻¹ r: z₁ = ω D⁻¹ r, w = r − A z₁, e = A_c⁻¹ Pᵀ w, z = z₁ + P e + ω D⁻¹ (w − A P e).
-    fn precondition(&mut self, e: &Ppe, omega: f64) {
+    /// z₁ must already be in z (the passes that update r write it: one pass over the vectors
+    /// fewer); returns r·z, summed by `par::CHUNK` chunks in order.
+    fn precondition(&mut self, e: &Ppe, omega: f64, partials: &mut Vec<f64>) -> f64 {
         let n = e.n;
-        let (r, z, w, dinv) = (&self.r, &mut self.z, &mut self.w, &self.dinv);
-        z[..n].par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(k, zk)| *zk = omega * dinv[k] * r[k]);
-        let zz = &*z;
+        let (r, z, w) = (&self.r, &self.z, &mut self.w);
         let m = Rows(&self.ptr, &self.col, &self.val);
-        w[..n].par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(k, wk)| *wk = r[k] - m.row(k, zz));
+        w[..n].par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(k, wk)| *wk = r[k] - m.row(k, z));
         // restriction, in a fixed order
         let rc = &mut self.rc;
         rc[..self.nc].iter_mut().for_each(|x| *x = 0.0);
@@ -582,12 +584,24 @@ impl TwoLevel {
             rc[self.agg[k] as usize] += w[k];
         }
         self.coarse_solve();
-        let (rc, apc, apv, apn, agg, ww, dinv) = (&self.rc, &self.ap_col, &self.ap_val, &self.ap_cnt, &self.agg, &self.w, &self.dinv);
-        self.z[..n].par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(k, zk)| {
-            let b = k * AP_STRIDE;
-            let ape = dot4(&apc[b..b + apn[k] as usize], &apv[b..b + apn[k] as usize], rc);
-            *zk += rc[agg[k] as usize] + omega * dinv[k] * (ww[k] - ape);
-        });
+        let (rc, apc, apv, apn, agg, ww, dinv, r) =
+            (&self.rc, &self.ap_col, &self.ap_val, &self.ap_cnt, &self.agg, &self.w, &self.dinv, &self.r);
+        let zp = SharedMut(self.z.as_mut_ptr());
+        chunk_sum(partials, n, |rg| {
+            let mut acc = 0.0;
+            for k in rg {
+                let b = k * AP_STRIDE;
+                let ape = dot4(&apc[b..b + apn[k] as usize], &apv[b..b + apn[k] as usize], rc);
+                // SAFETY: each index is read and written by its own chunk only.
+                let zk = unsafe {
+                    let zk = at(&zp, k);
+                    *zk += rc[agg[k] as usize] + omega * dinv[k] * (ww[k] - ape);
+                    *zk
+                };
+                acc += r[k] * zk;
+            }
+            acc
+        })
     }
 
     /// CG preconditioned by the two-level cycle from the initial guess in e.sol, to
@@ -611,13 +625,23 @@ impl TwoLevel {
         loop {
             // r = b − A x: at the start, and to confirm convergence on the true residual
             rr = {
-                let (m, ee, x, rp) = (Rows(&self.ptr, &self.col, &self.val), &*e, &sol, SharedMut(self.r.as_mut_ptr()));
+                let (m, ee, x, rp, zp, dinv) = (
+                    Rows(&self.ptr, &self.col, &self.val),
+                    &*e,
+                    &sol,
+                    SharedMut(self.r.as_mut_ptr()),
+                    SharedMut(self.z.as_mut_ptr()),
+                    &self.dinv,
+                );
                 chunk_sum(&mut partials, n, |rg| {
                     let mut acc = 0.0;
                     for i in rg {
                         let ri = ee.rhs[i] - m.row(i, x);
                         // SAFETY: each index is written by its own chunk only.
-                        unsafe { rp.write(i, ri) };
+                        unsafe {
+                            rp.write(i, ri);
+                            zp.write(i, omega * dinv[i] * ri); // z₁ of the next preconditioning
+                        }
                         acc += ri * ri;
                     }
                     acc
@@ -630,9 +654,8 @@ impl TwoLevel {
             let mut rz = 0.0;
             let mut first = true;
             while rr.sqrt() > tol * bnorm && it < max_iter && rr.is_finite() {
-                self.precondition(e, omega);
-                let (r, z) = (&self.r, &self.z);
-                let rz_new = par::sum(&mut partials, n, |i| r[i] * z[i]);
+                let rz_new = self.precondition(e, omega, &mut partials);
+                let z = &self.z;
                 if first {
                     self.d[..n].copy_from_slice(&z[..n]);
                     first = false;
@@ -656,7 +679,14 @@ impl TwoLevel {
                 };
                 let alpha = rz / dq;
                 rr = {
-                    let (xp, rp, d, q) = (SharedMut(sol.as_mut_ptr()), SharedMut(self.r.as_mut_ptr()), &self.d, &self.q);
+                    let (xp, rp, zp, d, q, dinv) = (
+                        SharedMut(sol.as_mut_ptr()),
+                        SharedMut(self.r.as_mut_ptr()),
+                        SharedMut(self.z.as_mut_ptr()),
+                        &self.d,
+                        &self.q,
+                        &self.dinv,
+                    );
                     chunk_sum(&mut partials, n, |rg| {
                         let mut acc = 0.0;
                         for i in rg {
@@ -665,6 +695,7 @@ impl TwoLevel {
                                 *at(&xp, i) += alpha * d[i];
                                 let ri = *at(&rp, i) - alpha * q[i];
                                 *at(&rp, i) = ri;
+                                zp.write(i, omega * dinv[i] * ri); // z₁ of the next preconditioning
                                 acc += ri * ri;
                             }
                         }
