@@ -36,7 +36,8 @@ fn pipe(ppd: u32, ld: f64, theta: f64) -> SceneConfig {
 /// The study switches of the run and nose drivers: RC=1 the consistent PPE source, SA=<A> the
 /// shifting coefficient (default 2), ST=<A> the shifting coefficient at particles in tension next to the free surface (default 0),
 /// NR=1 the shift's normal removed near the surface too, NOCONE=1 without the contact cone,
-/// SHIFTABS=1 the shift driven by the particle's own |u| (the defaults before the seventh session).
+/// SHIFTABS=1 the shift driven by the particle's own |u| (the defaults before the seventh session),
+/// TOL=<t> the PPE's relative residual (default 1e-6).
 fn study_switches(m: Method) -> Method {
     let contact_cone = m.contact_cone && std::env::var("NOCONE").is_err();
     let shift_speed = if std::env::var("SHIFTABS").is_ok() { pipe_isph::config::ShiftSpeed::Absolute } else { m.shift_speed };
@@ -46,7 +47,9 @@ fn study_switches(m: Method) -> Method {
     let shift_coefficient_tension_near_surface =
         std::env::var("ST").ok().and_then(|v| v.parse().ok()).unwrap_or(m.shift_coefficient_tension_near_surface);
     let gradient_about_neighbour_fit = m.gradient_about_neighbour_fit && std::env::var("OWNGRAD").is_err();
+    let solver_tolerance = std::env::var("TOL").ok().and_then(|v| v.parse().ok()).unwrap_or(m.solver_tolerance);
     Method {
+        solver_tolerance,
         consistent_source: std::env::var("RC").is_ok(),
         gradient_about_neighbour_fit,
         shift_coefficient,
