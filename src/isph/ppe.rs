@@ -93,6 +93,9 @@ impl Ppe {
         let n = self.n;
         const MIN_LEN: usize = 512;
         let bnorm = par::sum(&mut self.partials, n, |i| self.rhs[i] * self.rhs[i]).sqrt();
+        if !bnorm.is_finite() {
+            return SolveStats { iterations: 0, relative_residual: f64::NAN, converged: false };
+        }
         if n == 0 || bnorm == 0.0 {
             self.sol[..n].iter_mut().for_each(|x| *x = 0.0);
             return SolveStats { iterations: 0, relative_residual: 0.0, converged: true };
@@ -115,7 +118,8 @@ impl Ppe {
         let mut rz = par::sum(&mut self.partials, n, |i| self.r[i] * self.z[i]);
         let mut rr = par::sum(&mut self.partials, n, |i| self.r[i] * self.r[i]);
         let mut it = 0;
-        while rr.sqrt() > tol * bnorm {
+        // a NaN residual stays in the loop, which then reports the failure
+        while rr.is_nan() || rr.sqrt() > tol * bnorm {
             if it >= max_iter || !rr.is_finite() {
                 return SolveStats { iterations: it, relative_residual: rr.sqrt() / bnorm, converged: false };
             }
@@ -609,6 +613,9 @@ impl TwoLevel {
     fn solve(&mut self, e: &mut Ppe, cells: f64, omega: f64, tol: f64, max_iter: usize) -> SolveStats {
         let n = e.n;
         let bnorm = par::sum(&mut self.partials, n, |i| e.rhs[i] * e.rhs[i]).sqrt();
+        if !bnorm.is_finite() {
+            return SolveStats { iterations: 0, relative_residual: f64::NAN, converged: false };
+        }
         if n == 0 || bnorm == 0.0 {
             e.sol[..n].iter_mut().for_each(|x| *x = 0.0);
             return SolveStats { iterations: 0, relative_residual: 0.0, converged: true };
@@ -743,5 +750,105 @@ impl Ppe {
         });
         self.partials = p;
         r.sqrt() / bnorm
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A Brookshaw-like system on a jittered square lattice of m × m points of spacing 1:
+    /// off-diagonals −c(r) for neighbours within 3, the diagonal their sum, plus c for every
+    /// neighbour the box cuts off (the eliminated Dirichlet values), so A is SPD. b is a
+    /// fixed pseudo-random vector.
+    fn lattice_system(m: usize) -> Ppe {
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let n = m * m;
+        let (mut px, mut py) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            px.push((i % m) as f64 + 0.2 * rnd());
+            py.push((i / m) as f64 + 0.2 * rnd());
+        }
+        let mut e = Ppe::default();
+        e.resize(n);
+        let c = |r: f64| if r < 3.0 { (1.0 - r / 3.0).powi(3) / r.max(0.5) } else { 0.0 };
+        for i in 0..n {
+            let (mut diag, mut k) = (0.0, 0usize);
+            for j in 0..n {
+                let r = (px[j] - px[i]).hypot(py[j] - py[i]);
+                if j != i && r < 3.0 {
+                    e.cols[i * MAX_NEIGHBOURS + k] = j as u32;
+                    e.vals[i * MAX_NEIGHBOURS + k] = -c(r);
+                    diag += c(r);
+                    k += 1;
+                }
+            }
+            // the missing neighbours beyond the box's edges, as Dirichlet values of 0
+            let (ix, iy) = ((i % m) as i64, (i / m) as i64);
+            for dy in -2i64..=2 {
+                for dx in -2i64..=2 {
+                    let (x, y) = (ix + dx, iy + dy);
+                    if x < 0 || y < 0 || x >= m as i64 || y >= m as i64 {
+                        diag += c(((dx * dx + dy * dy) as f64).sqrt());
+                    }
+                }
+            }
+            e.diag[i] = diag;
+            e.count[i] = k as u32;
+            e.rhs[i] = rnd();
+        }
+        e.px = px;
+        e.py = py;
+        e
+    }
+
+    fn residual(e: &Ppe) -> f64 {
+        let r: f64 = (0..e.n).map(|i| (e.rhs[i] - e.row_times(i, &e.sol)).powi(2)).sum();
+        r.sqrt() / e.rhs[..e.n].iter().map(|b| b * b).sum::<f64>().sqrt()
+    }
+
+    #[test]
+    fn two_level_cg_solves_to_its_tolerance_and_agrees_with_the_cholesky() {
+        let mut e = lattice_system(40);
+        let s = e.solve_two_level(2.0, JACOBI_WEIGHT, 1e-8, 1000);
+        assert!(s.converged && s.iterations > 0, "{s:?}");
+        assert!(residual(&e) <= 1e-8, "true residual {} (reported {})", residual(&e), s.relative_residual);
+        let two_level = e.sol[..e.n].to_vec();
+        let mut direct = Direct::default();
+        direct.solve(&mut e).unwrap();
+        let scale = two_level.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let diff = two_level.iter().zip(&e.sol).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+        assert!(diff <= 1e-6 * scale, "largest difference {diff:e} of {scale:e}");
+        // warm-started from the answer it stops at once
+        let again = e.solve_two_level(2.0, JACOBI_WEIGHT, 1e-8, 1000);
+        assert!(again.converged && again.iterations == 0, "{again:?}");
+    }
+
+    #[test]
+    fn jacobi_cg_solves_to_its_tolerance() {
+        let mut e = lattice_system(20);
+        let s = e.solve_cg(1e-8, 5000);
+        assert!(s.converged && residual(&e) <= 1e-8, "{s:?}, true residual {}", residual(&e));
+    }
+
+    #[test]
+    fn aggregates_too_small_for_the_support_are_refused_not_a_panic() {
+        // cells of 0.5 spacing: a row's neighbours fall into more coarse cells than a row of
+        // A P holds
+        let mut e = lattice_system(20);
+        let s = e.solve_two_level(0.5, JACOBI_WEIGHT, 1e-8, 1000);
+        assert!(!s.converged, "{s:?}");
+    }
+
+    #[test]
+    fn a_nan_in_the_right_hand_side_is_never_reported_converged() {
+        let mut e = lattice_system(20);
+        e.rhs[7] = f64::NAN;
+        assert!(!e.solve_two_level(2.0, JACOBI_WEIGHT, 1e-8, 1000).converged);
+        assert!(!e.solve_cg(1e-8, 1000).converged);
     }
 }
