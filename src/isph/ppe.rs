@@ -806,17 +806,14 @@ mod tests {
         e
     }
 
-    fn residual(e: &Ppe) -> f64 {
-        let r: f64 = (0..e.n).map(|i| (e.rhs[i] - e.row_times(i, &e.sol)).powi(2)).sum();
-        r.sqrt() / e.rhs[..e.n].iter().map(|b| b * b).sum::<f64>().sqrt()
-    }
-
     #[test]
     fn two_level_cg_solves_to_its_tolerance_and_agrees_with_the_cholesky() {
         let mut e = lattice_system(40);
         let s = e.solve_two_level(2.0, JACOBI_WEIGHT, 1e-8, 1000);
         assert!(s.converged && s.iterations > 0, "{s:?}");
-        assert!(residual(&e) <= 1e-8, "true residual {} (reported {})", residual(&e), s.relative_residual);
+        // the true residual, on the assembled rows (not the solver's copy)
+        let true_residual = e.relative_residual();
+        assert!(true_residual <= 1e-8, "true residual {true_residual} (reported {})", s.relative_residual);
         let two_level = e.sol[..e.n].to_vec();
         let mut direct = Direct::default();
         direct.solve(&mut e).unwrap();
@@ -832,7 +829,8 @@ mod tests {
     fn jacobi_cg_solves_to_its_tolerance() {
         let mut e = lattice_system(20);
         let s = e.solve_cg(1e-8, 5000);
-        assert!(s.converged && residual(&e) <= 1e-8, "{s:?}, true residual {}", residual(&e));
+        let true_residual = e.relative_residual();
+        assert!(s.converged && true_residual <= 1e-8, "{s:?}, true residual {true_residual}");
     }
 
     #[test]
