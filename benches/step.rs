@@ -37,7 +37,8 @@ fn pipe(ppd: u32, ld: f64, theta: f64) -> SceneConfig {
 /// shifting coefficient (default 2), ST=<A> the shifting coefficient at particles in tension next to the free surface (default 0),
 /// NR=1 the shift's normal removed near the surface too, NOCONE=1 without the contact cone,
 /// SHIFTABS=1 the shift driven by the particle's own |u| (the defaults before the seventh session),
-/// TOL=<t> the PPE's relative residual (default 1e-6).
+/// TOL=<t> the PPE's relative residual (default 1e-6), RDC=<C_τ> the residual damping's Courant number
+/// (`Method::residual_damping_cfl`, default 0.2; 0 the scheme before).
 fn study_switches(m: Method) -> Method {
     let contact_cone = m.contact_cone && std::env::var("NOCONE").is_err();
     let shift_speed = if std::env::var("SHIFTABS").is_ok() { pipe_isph::config::ShiftSpeed::Absolute } else { m.shift_speed };
@@ -47,8 +48,10 @@ fn study_switches(m: Method) -> Method {
     let shift_coefficient_tension_near_surface =
         std::env::var("ST").ok().and_then(|v| v.parse().ok()).unwrap_or(m.shift_coefficient_tension_near_surface);
     let gradient_about_neighbour_fit = m.gradient_about_neighbour_fit && std::env::var("OWNGRAD").is_err();
+    let residual_damping_cfl = std::env::var("RDC").ok().and_then(|v| v.parse().ok()).unwrap_or(m.residual_damping_cfl);
     let solver_tolerance = std::env::var("TOL").ok().and_then(|v| v.parse().ok()).unwrap_or(m.solver_tolerance);
     Method {
+        residual_damping_cfl,
         solver_tolerance,
         consistent_source: std::env::var("RC").is_ok(),
         gradient_about_neighbour_fit,

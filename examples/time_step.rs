@@ -1,9 +1,11 @@
 //! The time step as an accuracy parameter: the nose's Froude number against the Courant number C
-//! (Δt = C h / max|u|), with and without the contact corner's cone, at one or more resolutions.
+//! ((U + g Δt) Δt = C dx, U = max|u|), with and without the contact corner's cone, at one or more resolutions.
 //! A scheme whose answer hangs on C shows it here at a glance.
 //!
-//!     cargo run --release --example time_step [-- ppd=14,20 cfl=0.05,0.1,0.2,0.3 cone=on,off ratio=10 source=plain name=time_step]
+//!     cargo run --release --example time_step [-- ppd=14,20 cfl=0.05,0.1,0.2,0.3 cone=on,off ratio=10 source=plain damping=0.2 name=time_step]
 //!
+//! `damping=<C_τ>` sets `Method::residual_damping_cfl` (default 0.2; 0 projects the last
+//! projection's residual again at every step, the scheme before the thirteenth session).
 //! `source=consistent` runs every case with `Method::consistent_source` (the PPE source less the
 //! last projection's residual).
 //!
@@ -40,6 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut ratio = 10.0;
     let mut name = String::from("time_step");
     let mut consistent = false;
+    let mut damping = Method::default().residual_damping_cfl;
     for arg in std::env::args().skip(1) {
         let (key, value) = arg.split_once('=').ok_or("expected key=value")?;
         match key {
@@ -49,6 +52,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "ratio" => ratio = value.parse()?,
             "name" => name = value.to_string(),
             "source" => consistent = value == "consistent",
+            "damping" => damping = value.parse()?,
             _ => return Err(format!("unknown key {key}").into()),
         }
     }
@@ -58,7 +62,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for &cone in &cones {
             for &cfl in &cfls {
                 let cfg = closed_end_run::tube(ppd, ratio);
-                let method = Method { contact_cone: cone, cfl, consistent_source: consistent, ..Default::default() };
+                let method =
+                    Method { contact_cone: cone, cfl, consistent_source: consistent, residual_damping_cfl: damping, ..Default::default() };
                 eprintln!("running {ppd} particles across d, cone {}, C = {cfl} ...", closed_end_run::on_off(cone));
                 rows.push(run(cfg, method));
             }
@@ -97,7 +102,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         )?;
     }
     if plot::init_font() {
-        chart(&rows, &name, ratio, consistent)?;
+        let variant = if consistent { String::from(", consistent source") } else { format!(", residual damping C_τ = {damping}") };
+        chart(&rows, &name, ratio, &variant)?;
         eprintln!("wrote out/{name}.csv and out/{name}.png");
     }
     Ok(())
@@ -115,7 +121,7 @@ fn run(cfg: PipeConfig, method: Method) -> Row {
 
 /// Fr by passage against C, one line per (resolution, cone), solid with the cone, dashed
 /// without; Benjamin's ½ and the issue's ±2% band drawn across.
-fn chart(rows: &[Row], name: &str, ratio: f64, consistent: bool) -> Result<(), Box<dyn std::error::Error>> {
+fn chart(rows: &[Row], name: &str, ratio: f64, variant: &str) -> Result<(), Box<dyn std::error::Error>> {
     let ok: Vec<&Row> = rows.iter().filter(|r| r.summary.is_some_and(|s| s.froude_passage > 0.0)).collect();
     let fr = |r: &Row| r.summary.unwrap().froude_passage;
     let c_max = ok.iter().map(|r| r.cfl).fold(0.0f64, f64::max).max(0.1) * 1.1;
@@ -124,18 +130,12 @@ fn chart(rows: &[Row], name: &str, ratio: f64, consistent: bool) -> Result<(), B
     let root = BitMapBackend::new(&path, (900, 600)).into_drawing_area();
     root.fill(&WHITE)?;
     let mut c = ChartBuilder::on(&root)
-        .caption(
-            format!(
-                "The nose against the time step: horizontal tube, L/d = {ratio}{}",
-                if consistent { ", consistent source" } else { "" }
-            ),
-            ("sans-serif", 22),
-        )
+        .caption(format!("The nose against the time step: horizontal tube, L/d = {ratio}{variant}"), ("sans-serif", 22))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(70)
         .build_cartesian_2d(0.0f64..c_max, (lo - 0.005)..(hi + 0.005))?;
-    c.configure_mesh().x_desc("Courant number C (Δt = C h / max|u|)").y_desc("Fr = c / √(g d)").draw()?;
+    c.configure_mesh().x_desc("Courant number C ((U + g Δt) Δt = C dx, U = max|u|)").y_desc("Fr = c / √(g d)").draw()?;
     for (level, label) in [(0.5, "Benjamin: 1/2"), (0.49, "−2%"), (0.51, "+2%")] {
         let style = if level == 0.5 { BLACK.stroke_width(2) } else { BLACK.mix(0.3).stroke_width(1) };
         c.draw_series(LineSeries::new([(0.0, level), (c_max, level)], style))?;
@@ -164,7 +164,7 @@ fn chart(rows: &[Row], name: &str, ratio: f64, consistent: bool) -> Result<(), B
         }
         c.draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
     }
-    c.configure_series_labels().position(SeriesLabelPosition::LowerRight).background_style(WHITE).border_style(BLACK).draw()?;
+    c.configure_series_labels().position(SeriesLabelPosition::MiddleRight).background_style(WHITE).border_style(BLACK).draw()?;
     root.present()?;
     Ok(())
 }

@@ -39,8 +39,10 @@ pub struct Method {
     /// Which particles lose the shift's component along the free-surface normal.
     #[serde(default)]
     pub shift_normal_removal: ShiftNormalRemoval,
-    /// Courant number: dt = cfl * dx / max|u| (plus a gravity limit). Default 0.2: measured
-    /// stable at 10 and 20 particles across d, where 0.1 diverged (docs/validation.md).
+    /// Courant number: dt = cfl * dx / max|u| (plus a gravity limit). Default 0.2
+    /// (`DEFAULT_CFL`). Since the residual damping (`residual_damping_cfl`) a step below it
+    /// gives the same nose within 0.002 in Fr; a step above it damps less (docs/validation.md,
+    /// "The time step was a damping rate").
     pub cfl: f64,
     /// Corrected scheme: take out of the PPE source the divergence the last projection could
     /// not act on (a Rhie–Chow-type consistent source, docs/method.md). Default off: measured
@@ -69,6 +71,18 @@ pub struct Method {
     /// The speed in the shift's D = A h U Δt.
     #[serde(default)]
     pub shift_speed: ShiftSpeed,
+    /// Corrected scheme: the Courant number C_τ of the time τ over which the divergence the
+    /// approximate projection leaves behind is projected again. The corrected gradient and
+    /// Brookshaw's Laplacian are not exact partners, so 90–96% of the particle-scale divergence
+    /// survives a projection; a step that takes all of it as PPE source again answers it with a
+    /// pressure ∝ 1/Δt and a velocity kick. One kick per step made the damping of that noise,
+    /// and with it the nose's speed, grow as the step shrank (Fr rose with ln C). A step of
+    /// Δt < τ instead keeps the fraction 1 − Δt/τ of that divergence out of its source, so the
+    /// damping acts at the rate 1/τ whatever Δt is; τ is the step (U + g τ) τ = C_τ dx gives.
+    /// Default 0.2, the default `cfl`, so the default run is the one it was; 0 projects all of it
+    /// every step, the scheme before (docs/validation.md, "The time step was a damping rate").
+    #[serde(default = "default_residual_damping_cfl")]
+    pub residual_damping_cfl: f64,
     /// Relative residual the pressure solve must reach.
     pub solver_tolerance: f64,
     /// Worker threads for the particle loops and the solve (0 = all cores).
@@ -103,6 +117,13 @@ fn default_true() -> bool {
     true
 }
 
+/// The default Courant number of the step (`Method::cfl`).
+pub const DEFAULT_CFL: f64 = 0.2;
+
+fn default_residual_damping_cfl() -> f64 {
+    DEFAULT_CFL
+}
+
 fn default_shift() -> f64 {
     crate::isph::SHIFT_A
 }
@@ -123,7 +144,8 @@ impl Default for Method {
             contact_cone: true,
             gradient_about_neighbour_fit: true,
             shift_speed: ShiftSpeed::Relative,
-            cfl: 0.2,
+            cfl: DEFAULT_CFL,
+            residual_damping_cfl: default_residual_damping_cfl(),
             solver_tolerance: 1e-6,
             threads: 0,
         }
@@ -241,6 +263,7 @@ fn particle_budget(estimate: f64) -> Result<()> {
 impl Method {
     pub fn validate(&self) -> Result<()> {
         within("cfl", self.cfl, 1e-4, 1.0)?;
+        within("residual_damping_cfl", self.residual_damping_cfl, 0.0, 1.0)?;
         within("shift_coefficient", self.shift_coefficient, 0.0, 10.0)?;
         within("shift_coefficient_tension_near_surface", self.shift_coefficient_tension_near_surface, 0.0, 10.0)?;
         within("solver_tolerance", self.solver_tolerance, 1e-14, 1e-2)?;

@@ -70,7 +70,7 @@ pub struct Solver {
 
 const MAGIC: &[u8; 8] = b"PISPHST\0";
 /// Bumped whenever `State` changes layout (6: `Method::gradient_about_neighbour_fit`).
-const VERSION: u32 = 6;
+const VERSION: u32 = 7;
 
 impl Solver {
     /// Validate the configuration and lay down the initial particles.
@@ -83,7 +83,16 @@ impl Solver {
             SceneConfig::Pipe(c) => Some(Observer::new(c, lat.dx, lat.volume)),
             _ => None,
         };
-        let fluid = Fluid { x: lat.x, y: lat.y, u: vec![0.0; n], v: vec![0.0; n], p: vec![0.0; n], fs: vec![0; n], last_dt: 0.0 };
+        let fluid = Fluid {
+            x: lat.x,
+            y: lat.y,
+            u: vec![0.0; n],
+            v: vec![0.0; n],
+            p: vec![0.0; n],
+            fs: vec![0; n],
+            last_dt: 0.0,
+            residual: Vec::new(),
+        };
         let geometry = scene::geometry(&scene, H_OVER_DX * lat.dx, lat.dx, lat.dy);
         let pool = build_pool(method.threads)?;
         let mut s = Solver {
@@ -177,15 +186,22 @@ impl Solver {
             tolerance: self.st.method.solver_tolerance,
             ppe_solver: self.st.ppe_solver,
             runaway_speed: 20.0 * (gmag * scene::speed_scale_length(scene)).sqrt(),
+            keep_residual: false,
+            residual_kept: 0.0,
         }
     }
 
     /// The time step the next `step()` would take [s]: no particle may move more than
     /// cfl·dx in it, with the actual largest speed U and gravity g: (U + g Δt) Δt = cfl·dx.
     pub fn next_dt(&self) -> f64 {
+        self.step_at_courant(self.st.method.cfl)
+    }
+
+    /// The step (U + g Δt) Δt = c·dx gives at the actual largest speed U.
+    fn step_at_courant(&self, c: f64) -> f64 {
         let g = scene::gravity(&self.st.scene);
         let gm = (g[0] * g[0] + g[1] * g[1]).sqrt();
-        let s = self.st.method.cfl * self.st.dx;
+        let s = c * self.st.dx;
         let u = self.st.max_speed;
         if gm > 0.0 {
             2.0 * s / (u + (u * u + 4.0 * gm * s).sqrt())
@@ -207,7 +223,15 @@ impl Solver {
             return Err(Error::InvalidConfig(format!("max_dt must be positive, got {max_dt}")));
         }
         let dt = self.next_dt().min(max_dt);
-        let prm = self.params();
+        let mut prm = self.params();
+        // `Method::residual_damping_cfl`: a step shorter than τ projects only the fraction Δt/τ
+        // of the divergence the last projection left (the residual is kept only where steps
+        // are systematically shorter than τ; a step cut to land on a time projects all of it)
+        let m = &self.st.method;
+        if prm.scheme == crate::config::Scheme::Corrected && !m.consistent_source && m.residual_damping_cfl > m.cfl {
+            prm.keep_residual = true;
+            prm.residual_kept = 1.0 - (dt / self.step_at_courant(m.residual_damping_cfl)).min(1.0);
+        }
         let (st, stepper, geo) = (&mut self.st, &mut self.stepper, &self.geometry);
         let (step, time) = (st.steps + 1, st.time);
         let (fluid, observer) = (&mut st.fluid, &mut st.observer);

@@ -110,10 +110,12 @@ fn momentum_balance() {
 }
 
 /// A consistent scheme's answer must not hang on the time step: halving it may move the nose's
-/// speed by far less than the 2% the issue allows at the default resolution. Without the contact
-/// cone (`contact_cone: false`) it passes: Fr 0.4657 and 0.4707 on the tenth session's chart.
+/// speed by far less than the 2% the issue allows at the default resolution. Failed until the
+/// thirteenth session, with the contact cone's nose 0.0114 faster at C = 0.2 than at 0.1 (0.4972
+/// against 0.4858): every step projected again the divergence the last one had left, one
+/// damping kick per step. `Method { residual_damping_cfl: 0.0, .. }` (that scheme) still fails
+/// it (docs/validation.md, "The time step was a damping rate").
 #[test]
-#[ignore = "fails, measured 2026-12-18 (tenth session): the contact cone's gain on the nose grows with the time step (14 across d, L/d 10: Fr 0.4858 at C = 0.1 against 0.4972 at C = 0.2 on the time-step chart; docs/validation.md, 'The time-step chart' and 'The spike's push on itself')"]
 fn nose_speed_does_not_hang_on_the_time_step() {
     let fine = run_at(14, 10.0, 0.05, 0.8, 0.3, false, 0.1);
     let coarse = run_at(14, 10.0, 0.05, 0.8, 0.3, false, 0.2);

@@ -7,8 +7,12 @@ fn scene() -> SceneConfig {
     SceneConfig::Pipe(PipeConfig { length: 0.4, height: 0.05, particles_per_height: 8, ..Default::default() })
 }
 
-fn run(threads: usize, steps: usize) -> Solver {
-    let mut s = Solver::new(scene(), Method { threads, ..Default::default() }).unwrap();
+/// The default step, and a shorter one (C = 0.1), whose steps carry the residual divergence of
+/// the last projection into the next (`Method::residual_damping_cfl`).
+const CFLS: [f64; 2] = [0.2, 0.1];
+
+fn run(threads: usize, steps: usize, cfl: f64) -> Solver {
+    let mut s = Solver::new(scene(), Method { threads, cfl, ..Default::default() }).unwrap();
     for _ in 0..steps {
         s.step().unwrap();
     }
@@ -26,22 +30,28 @@ fn same(a: &Solver, b: &Solver) {
 
 #[test]
 fn thread_count_does_not_change_a_bit() {
-    same(&run(1, 120), &run(2, 120));
+    for cfl in CFLS {
+        same(&run(1, 120, cfl), &run(2, 120, cfl));
+    }
 }
 
 #[test]
 fn restored_state_continues_bit_identically() {
-    let mut a = run(0, 60);
-    let saved = a.save_state();
-    for _ in 0..60 {
-        a.step().unwrap();
+    for cfl in CFLS {
+        let mut a = run(0, 60, cfl);
+        let saved = a.save_state();
+        for _ in 0..60 {
+            a.step().unwrap();
+        }
+        let mut b = Solver::new(scene(), Method { cfl, ..Default::default() }).unwrap();
+        b.restore_state(&saved).unwrap();
+        for _ in 0..60 {
+            b.step().unwrap();
+        }
+        same(&a, &b);
     }
+    let saved = run(0, 60, CFLS[0]).save_state();
     let mut b = Solver::new(scene(), Method::default()).unwrap();
-    b.restore_state(&saved).unwrap();
-    for _ in 0..60 {
-        b.step().unwrap();
-    }
-    same(&a, &b);
     // a foreign or truncated byte string is refused
     assert!(matches!(b.restore_state(b"hello world, not a state"), Err(Error::BadState(_))));
     assert!(matches!(b.restore_state(&saved[..saved.len() / 2]), Err(Error::BadState(_))));

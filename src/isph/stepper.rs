@@ -28,6 +28,11 @@ pub struct Fluid {
     /// of the next step needs it.
     #[serde(default)]
     pub last_dt: f64,
+    /// The corrected divergence of `u`, `v` left by the projection that made them, on that
+    /// step's neighbourhoods, at the particles whose pressure it solved for (0 at the others);
+    /// empty unless `Params::keep_residual`.
+    #[serde(default)]
+    pub residual: Vec<f64>,
 }
 
 /// Constants of a run.
@@ -65,6 +70,11 @@ pub struct Params {
     pub ppe_solver: PpeSolver,
     /// Speed above which the run is declared diverged [m/s].
     pub runaway_speed: f64,
+    /// Store the divergence this step's projection leaves (`Fluid::residual`) for the next.
+    pub keep_residual: bool,
+    /// Fraction of the stored residual kept out of this step's PPE source, 1 − Δt/τ
+    /// (`Method::residual_damping_cfl`); 0 projects all of it again.
+    pub residual_kept: f64,
 }
 
 /// Wall-clock split of the last step [s].
@@ -98,6 +108,11 @@ pub struct SolveStatsCopy {
 /// Scratch of a step, reused.
 #[derive(Default)]
 pub struct Stepper {
+    /// the residual divergence of this step (→ `Fluid::residual`), and the new velocity with
+    /// its ghosts it is taken from
+    res: Vec<f64>,
+    res_u: Vec<f64>,
+    res_v: Vec<f64>,
     ax: Vec<f64>,
     ay: Vec<f64>,
     au: Vec<f64>,
@@ -330,6 +345,18 @@ impl Stepper {
             });
         }
 
+        // --- the residual's damping (`Method::residual_damping_cfl`): of the divergence the last
+        // projection could not remove, at the particles it solved for then and now, only the
+        // fraction Δt/τ is answered again
+        if prm.residual_kept > 0.0 && fl.residual.len() == nf && fl.fs.len() == nf {
+            let (fs, old_fs, res, kept) = (&self.fs, &fl.fs, &fl.residual, prm.residual_kept);
+            self.div[..nf].par_iter_mut().enumerate().with_min_len(256).for_each(|(i, d)| {
+                if fs[i] == 0 && old_fs[i] == 0 {
+                    *d -= kept * res[i];
+                }
+            });
+        }
+
         // --- the contact corner's cone, handled exactly (`contact`) ------------------------------
         let cone = if split && prm.contact_cone { self.contact_cone(fl, geo, prm) } else { None };
 
@@ -457,6 +484,20 @@ impl Stepper {
                     *x = fl.x[i] + *u * dt;
                     *y = fl.y[i] + *v * dt;
                 });
+        }
+
+        // the divergence this projection leaves, on the neighbourhoods and operators it used
+        if prm.keep_residual && split {
+            self.res_u.clear();
+            self.res_v.clear();
+            self.res_u.extend_from_slice(&self.nu[..nf]);
+            self.res_v.extend_from_slice(&self.nv[..nf]);
+            mirror_onto_ghosts(geo, &self.gsrc, &self.gkind, &mut self.res_u, &mut self.res_v);
+            grow(&mut self.res, nf);
+            let (cells, ru, rv, minv, fs) = (&self.cells, &self.res_u, &self.res_v, &self.minv, &self.fs);
+            self.res[..nf].par_iter_mut().enumerate().with_min_len(256).for_each(|(i, r)| {
+                *r = if fs[i] != 0 { 0.0 } else { op::divergence(cells.of(i), vol, ru[i], rv[i], ru, rv, Some(&minv[i])) };
+            });
         }
 
         // --- shifting (Lind et al. 2012). Only the free-surface particles lose the component
@@ -623,6 +664,8 @@ impl Stepper {
         // --- commit, removing particles that left the region ---------------------------------
         let mut m = 0;
         fl.fs.resize(nf, 0);
+        let keep = prm.keep_residual && split;
+        fl.residual.resize(if keep { nf } else { 0 }, 0.0);
         for i in 0..nf {
             if geo.keeps(self.nx[i], self.ny[i]) {
                 fl.x[m] = self.nx[i];
@@ -631,6 +674,9 @@ impl Stepper {
                 fl.v[m] = self.nv[i];
                 fl.p[m] = self.ap[i] + p_h(self.nx[i], self.ny[i]);
                 fl.fs[m] = self.fs[i];
+                if keep {
+                    fl.residual[m] = self.res[i];
+                }
                 m += 1;
             }
         }
@@ -641,6 +687,7 @@ impl Stepper {
             a.truncate(m);
         }
         fl.fs.truncate(m);
+        fl.residual.truncate(m);
         let t4 = Instant::now();
         self.timings = Timings {
             neighbours: (t1 - t0).as_secs_f64(),
