@@ -41,7 +41,7 @@ pub struct Method {
     pub shift_normal_removal: ShiftNormalRemoval,
     /// Courant number: dt = cfl * dx / max|u| (plus a gravity limit). Default 0.2
     /// (`DEFAULT_CFL`). Since the residual damping (`residual_damping_cfl`) a step below it
-    /// gives the same nose within 0.002 in Fr; a step above it damps less (docs/validation.md,
+    /// gives the same nose within 0.0021 in Fr (14 and 20 across d); a step above it damps less (docs/validation.md,
     /// "The time step was a damping rate").
     pub cfl: f64,
     /// Corrected scheme: take out of the PPE source the divergence the last projection could
@@ -81,6 +81,7 @@ pub struct Method {
     /// damping acts at the rate 1/τ whatever Δt is; τ is the step (U + g τ) τ = C_τ dx gives.
     /// Default 0.2, the default `cfl`, so the default run is the one it was; 0 projects all of it
     /// every step, the scheme before (docs/validation.md, "The time step was a damping rate").
+    /// Not applied with `consistent_source`, which takes its own estimate of that divergence out.
     #[serde(default = "default_residual_damping_cfl")]
     pub residual_damping_cfl: f64,
     /// Relative residual the pressure solve must reach.
