@@ -217,6 +217,8 @@ impl Stepper {
         // Paper scheme: p̃ = p, ghosts copy it, eq. (26).
         let split = prm.scheme == Scheme::Corrected;
         let p_h = |x: f64, y: f64| if split { rho * (g[0] * x + g[1] * y) } else { 0.0 };
+        // the residual damping is the Corrected scheme's (`Method::residual_damping_cfl`)
+        let keep_residual = prm.keep_residual && split;
 
         // --- neighbours ---------------------------------------------------------------------
         self.build_neighbours(nf, geo, k).map_err(|e| match e {
@@ -487,7 +489,7 @@ impl Stepper {
         }
 
         // the divergence this projection leaves, on the neighbourhoods and operators it used
-        if prm.keep_residual && split {
+        if keep_residual {
             self.res_u.clear();
             self.res_v.clear();
             self.res_u.extend_from_slice(&self.nu[..nf]);
@@ -664,8 +666,7 @@ impl Stepper {
         // --- commit, removing particles that left the region ---------------------------------
         let mut m = 0;
         fl.fs.resize(nf, 0);
-        let keep = prm.keep_residual && split;
-        fl.residual.resize(if keep { nf } else { 0 }, 0.0);
+        fl.residual.resize(if keep_residual { nf } else { 0 }, 0.0);
         for i in 0..nf {
             if geo.keeps(self.nx[i], self.ny[i]) {
                 fl.x[m] = self.nx[i];
@@ -674,7 +675,7 @@ impl Stepper {
                 fl.v[m] = self.nv[i];
                 fl.p[m] = self.ap[i] + p_h(self.nx[i], self.ny[i]);
                 fl.fs[m] = self.fs[i];
-                if keep {
+                if keep_residual {
                     fl.residual[m] = self.res[i];
                 }
                 m += 1;
