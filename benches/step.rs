@@ -96,6 +96,7 @@ fn run(args: &[String]) {
     let mut next_print = 0.0;
     let mut fr_samples = vec![];
     let mut a_samples = vec![];
+    let mut pce_samples = vec![];
     let mut dens_done = false;
     let (mut cav_sum, mut cav_steps, mut cav_any) = (0usize, 0usize, 0usize);
     let l = ld * d;
@@ -111,6 +112,7 @@ fn run(args: &[String]) {
         if o.front_position < 0.8 * l && o.front_position > 0.3 * l && o.cavity_depth > 0.0 {
             fr_samples.push(o.froude_number);
             a_samples.push(o.cavity_depth / d);
+            pce_samples.push(o.closed_end_pressure);
         }
         if std::env::var("CAV").is_ok() {
             // CAV=1: free-surface flags more than 2 dx upstream of the nose (spurious cavities
@@ -278,6 +280,14 @@ fn run(args: &[String]) {
         _ => f64::NAN,
     };
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    // head of the still liquid ahead of the nose above the cavity's, in ρ g d: the closed end's
+    // mean pressure is ρ g d/2 + p_top, and Bernoulli along the top wall from that liquid (at
+    // rest) to a stagnation point at the cavity's pressure gives p_top = −ρ c²/2 (Benjamin);
+    // Benjamin's nose with head β runs at Fr ≈ ½ + β, so `rest` = Fr − ½ − β is what the head
+    // does not explain (docs/validation.md, "The head of the liquid ahead")
+    let rho = pipe_isph::PipeConfig::default().density;
+    let head = mean(&pce_samples) / (rho * g * d) - 0.5 + 0.5 * fr_pass * fr_pass;
+    println!("HEAD beta {head:+.5} rest {:+.5}", fr_pass - 0.5 - head);
     println!(
         "END t {:.4} steps {} arrival {:?} (theory {:.4}) Fr_pass {:.4} Fr_mean {:.4} Frmax {:.4} h/d_mean {:.4} wallcorr {} wall {:.1}s",
         o.time,

@@ -15,6 +15,9 @@ struct Run {
     a: f64,
     /// Mean q / (0.25 √(g d³)) over the stretch.
     q: f64,
+    /// Head of the still liquid ahead of the nose above the cavity's, in units of d, from the
+    /// mean closed-end pressure over the stretch: p_ce = ρ g d/2 − ρ c²/2 + β ρ g d.
+    beta: f64,
     /// Nose arrival at the closed end [√(d/g)], if the run went that far.
     arrival: Option<f64>,
 }
@@ -30,7 +33,7 @@ fn run_at(ppd: u32, ld: f64, d: f64, from: f64, to: f64, to_the_end: bool, cfl: 
     let cfg = PipeConfig { length: l, height: d, particles_per_height: ppd, gravity: g, ..Default::default() };
     let mut s = Solver::new(SceneConfig::Pipe(cfg), Method { cfl, ..Default::default() }).unwrap();
     let tau = (d / g).sqrt();
-    let (mut fr_max, mut a, mut q, mut n) = (0.0f64, 0.0, 0.0, 0);
+    let (mut fr_max, mut a, mut q, mut pce, mut n) = (0.0f64, 0.0, 0.0, 0.0, 0);
     let (mut t_from, mut t_to) = (None, None);
     while s.time() < 4.0 * ld * tau {
         s.step().unwrap();
@@ -43,6 +46,7 @@ fn run_at(ppd: u32, ld: f64, d: f64, from: f64, to: f64, to_the_end: bool, cfl: 
             fr_max = fr_max.max(o.froude_number);
             a += o.cavity_depth / d;
             q += o.outflow_rate / (0.25 * (g * d * d * d).sqrt());
+            pce += o.closed_end_pressure;
             n += 1;
             if xf <= to * l {
                 t_to = Some(o.time);
@@ -56,11 +60,14 @@ fn run_at(ppd: u32, ld: f64, d: f64, from: f64, to: f64, to_the_end: bool, cfl: 
         }
     }
     let (t0, t1) = (t_from.expect("nose never reached the start of the stretch"), t_to.expect("nose never reached the end"));
+    let fr = (from - to) * l / (t1 - t0) / (g * d).sqrt();
+    let rho = PipeConfig::default().density;
     let r = Run {
-        fr: (from - to) * l / (t1 - t0) / (g * d).sqrt(),
+        fr,
         fr_max,
         a: a / n as f64,
         q: q / n as f64,
+        beta: pce / n as f64 / (rho * g * d) - 0.5 + 0.5 * fr * fr,
         arrival: s.observer().unwrap().nose_arrival_time().map(|t| t / tau),
     };
     println!("{ppd} particles across d, L/d {ld}, d {d} m, C {cfl}: {r:?}");
@@ -107,6 +114,18 @@ fn froude_similarity() {
 fn momentum_balance() {
     let r = long_run();
     assert!((r.fr - benjamin_fr(r.a)).abs() < 0.01, "Fr {} vs Benjamin {} at a = {}", r.fr, benjamin_fr(r.a), r.a);
+}
+
+/// Benjamin's nose for the head it is given: with the still liquid ahead at a head β d above
+/// the cavity's (top-wall pressure −ρc²/2 + β ρ g d), mass, momentum and Bernoulli give exactly
+/// Fr = ½ + β. What the head does not explain, Fr − ½ − β, is the nose's own discretisation
+/// error: it falls as 1/N, ≈ 0.3 / (particles across d), with the cone and without it
+/// (docs/validation.md, "The head of the liquid ahead"); the head β itself does not tend to 0.
+#[test]
+fn nose_runs_at_the_speed_its_head_allows() {
+    let r = long_run();
+    let rest = r.fr - 0.5 - r.beta;
+    assert!(rest.abs() < 0.015, "Fr {} against ½ + β = {} (β = {}): {rest:+} unexplained", r.fr, 0.5 + r.beta, r.beta);
 }
 
 /// A consistent scheme's answer must not hang on the time step: halving it may move the nose's

@@ -1,0 +1,74 @@
+"""The head of the liquid round the cavity nose, in the nose's frame, from the pipe example's
+output (pipe.csv and vtk/). Needs numpy (the test venv has it). Usage, from the repository:
+
+    cargo run --release --example pipe -- ratio=10 ppd=40 out=/tmp/s40
+    .venv/bin/python docs/experiments/nose_head.py /tmp/s40 [t0=0.4 t1=0.9 d=0.05]
+
+Benjamin (1968) with the still liquid ahead of the nose at a head g d (1 + beta) above the
+cavity's pressure (top-wall pressure ahead -rho c^2/2 + beta rho g d): mass, momentum and
+Bernoulli give exactly Fr = h/d = 1/2 + beta. So Fr - 1/2 = beta + rest.
+
+- beta from the closed end's mean pressure (the liquid ahead is at rest and hydrostatic):
+  p_ce = rho g d / 2 - rho c^2 / 2 + beta rho g d.
+- the Bernoulli head B = (p/rho + |u - u_nose|^2/2 + g y)/(g d) in bins of xi = x - x_f,
+  on the free-surface particles and on all particles (1 + beta ahead of the nose).
+
+The nose speed c is the least-squares slope of x_f over [t0, t1].
+"""
+import glob
+import sys
+
+import numpy as np
+
+G, RHO = 9.81, 1000.0
+
+
+def read_vtk(path):
+    """time, x, y, p, free_surface, u, v of one legacy-VTK frame of src/vtk.rs."""
+    lines = open(path).read().split("\n")
+    t = float(lines[6])
+    n = int(lines[7].split()[1])
+    xy = np.array([l.split()[:2] for l in lines[8 : 8 + n]], float)
+
+    def block(header, width):
+        i = lines.index(header) + (2 if width == 1 else 1)
+        rows = lines[i : i + n]
+        return np.array(rows, float) if width == 1 else np.array([r.split()[:2] for r in rows], float)
+
+    p = block("SCALARS pressure double 1", 1)
+    fs = block("SCALARS free_surface int 1", 1).astype(int)
+    uv = block("VECTORS velocity double", 2)
+    return t, xy[:, 0], xy[:, 1], p, fs, uv[:, 0], uv[:, 1]
+
+
+def main():
+    out = sys.argv[1]
+    opt = dict(a.split("=") for a in sys.argv[2:])
+    t0, t1, d = float(opt.get("t0", 0.4)), float(opt.get("t1", 0.9)), float(opt.get("d", 0.05))
+    csv = np.genfromtxt(out + "/pipe.csv", delimiter=",", names=True)
+    tc, xf, pce = csv["time"], csv["front_position"], csv["closed_end_pressure"]
+    m = (tc > t0) & (tc < t1)
+    c = -np.polyfit(tc[m], xf[m], 1)[0]
+    fr = c / np.sqrt(G * d)
+    beta = np.mean(pce[m]) / (RHO * G * d) - 0.5 + 0.5 * fr * fr
+    print(f"Fr {fr:.4f}  beta {beta:+.4f}  rest Fr - 1/2 - beta {fr - 0.5 - beta:+.4f}  (t in [{t0}, {t1}] s)")
+
+    xi, b, fs_all = [], [], []
+    for path in sorted(glob.glob(out + "/vtk/*.vtk")):
+        t, x, y, p, fs, u, v = read_vtk(path)
+        if t0 <= t <= t1:
+            xi.append((x - np.interp(t, tc, xf)) / d)
+            b.append((p / RHO + 0.5 * ((u + c) ** 2 + v**2) + G * y) / (G * d))
+            fs_all.append(fs)
+    xi, b, fs_all = map(np.concatenate, (xi, b, fs_all))
+    print("xi/d bin        B free surface (n)     B all particles")
+    edges = [-2.0, -1.0, -0.25, -0.1, 0.0, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5]
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        inside = (xi >= lo) & (xi < hi)
+        surf = inside & (fs_all == 1)
+        bs = f"{np.mean(b[surf]):.4f} ({surf.sum():4d})" if surf.any() else "        -      "
+        print(f"[{lo:5.2f}, {hi:5.2f})  {bs}      {np.mean(b[inside]):.4f}")
+
+
+if __name__ == "__main__":
+    main()
