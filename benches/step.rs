@@ -280,13 +280,13 @@ fn run(args: &[String]) {
         _ => f64::NAN,
     };
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-    // head of the still liquid ahead of the nose above the cavity's, in ρ g d: the closed end's
-    // mean pressure is ρ g d/2 + p_top, and Bernoulli along the top wall from that liquid (at
-    // rest) to a stagnation point at the cavity's pressure gives p_top = −ρ c²/2 (Benjamin);
-    // Benjamin's nose with head β runs at Fr ≈ ½ + β, so `rest` = Fr − ½ − β is what the head
-    // does not explain (docs/validation.md, "The head of the liquid ahead")
-    let rho = pipe_isph::PipeConfig::default().density;
-    let head = mean(&pce_samples) / (rho * g * d) - 0.5 + 0.5 * fr_pass * fr_pass;
+    // the still liquid's head above the cavity's and what it does not explain, Fr − ½ − β
+    // (`observe::head_above_cavity`, on the scene of `pipe`)
+    let head = pipe_isph::observe::head_above_cavity(
+        mean(&pce_samples),
+        fr_pass,
+        &pipe_isph::PipeConfig { height: d, gravity: g, ..Default::default() },
+    );
     println!("HEAD beta {head:+.5} rest {:+.5}", fr_pass - 0.5 - head);
     println!(
         "END t {:.4} steps {} arrival {:?} (theory {:.4}) Fr_pass {:.4} Fr_mean {:.4} Frmax {:.4} h/d_mean {:.4} wallcorr {} wall {:.1}s",

@@ -151,18 +151,7 @@ fn chart(rows: &[Row], name: &str, ratio: f64, variant: &str) -> Result<(), Box<
         let mut pts: Vec<(f64, f64)> = ok.iter().filter(|r| r.ppd == ppd && r.cone == cone).map(|r| (r.cfl, fr(r))).collect();
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
         let label = format!("{ppd} across d, cone {}", if cone { "on (default)" } else { "off" });
-        if cone {
-            c.draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(2)))?
-                .label(label)
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
-        } else {
-            c.draw_series(DashedLineSeries::new(pts.iter().copied(), 6, 4, colour.stroke_width(2)))?.label(label).legend(move |(x, y)| {
-                EmptyElement::at((x, y))
-                    + PathElement::new([(0, 0), (6, 0)], colour.stroke_width(2))
-                    + PathElement::new([(12, 0), (20, 0)], colour.stroke_width(2))
-            });
-        }
-        c.draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
+        plot::labelled_line(&mut c, &pts, &pts, colour, !cone, label)?;
     }
     c.configure_series_labels().position(SeriesLabelPosition::MiddleRight).background_style(WHITE).border_style(BLACK).draw()?;
     root.present()?;

@@ -400,6 +400,17 @@ impl Observer {
     }
 }
 
+/// Head of the still liquid ahead of the nose above the cavity's, in tube heights, for a
+/// horizontal tube: β = p_ce/(ρ g d) − ½ + Fr²/2. The liquid ahead is at rest and hydrostatic,
+/// so the closed end's mean pressure is ρ g d/2 plus the top-wall pressure, which Bernoulli
+/// from that liquid to a stagnation point at the cavity's pressure makes −ρ c²/2 (Benjamin
+/// 1968). With the head β, Benjamin's mass, momentum and energy balances give exactly
+/// Fr = h/d = ½ + β, so Fr − ½ − β is what the head does not explain (docs/validation.md,
+/// "The head of the liquid ahead").
+pub fn head_above_cavity(closed_end_pressure: f64, froude: f64, cfg: &PipeConfig) -> f64 {
+    closed_end_pressure / (cfg.density * cfg.gravity * cfg.height) - 0.5 + 0.5 * froude * froude
+}
+
 /// Least-squares slope of y against t.
 fn slope(points: impl Iterator<Item = (f64, f64)> + Clone) -> f64 {
     let n = points.clone().count() as f64;
@@ -415,6 +426,16 @@ fn slope(points: impl Iterator<Item = (f64, f64)> + Clone) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn head_above_cavity_is_zero_for_benjamins_nose() {
+        let c = cfg();
+        let (rho, g, d) = (c.density, c.gravity, c.height);
+        let fr = 0.5;
+        let p_ce = 0.5 * rho * g * d - 0.5 * rho * fr * fr * g * d;
+        assert!(head_above_cavity(p_ce, fr, &c).abs() < 1e-12);
+        assert!((head_above_cavity(p_ce + 0.01 * rho * g * d, fr, &c) - 0.01).abs() < 1e-12);
+    }
 
     /// A synthetic Benjamin-like state: liquid full depth upstream of x_f, depth a·d downstream,
     /// on a square lattice of spacing dx, moving at the given velocity.

@@ -31,7 +31,7 @@ fn run_at(ppd: u32, ld: f64, d: f64, from: f64, to: f64, to_the_end: bool, cfl: 
     let g = 9.81;
     let l = ld * d;
     let cfg = PipeConfig { length: l, height: d, particles_per_height: ppd, gravity: g, ..Default::default() };
-    let mut s = Solver::new(SceneConfig::Pipe(cfg), Method { cfl, ..Default::default() }).unwrap();
+    let mut s = Solver::new(SceneConfig::Pipe(cfg.clone()), Method { cfl, ..Default::default() }).unwrap();
     let tau = (d / g).sqrt();
     let (mut fr_max, mut a, mut q, mut pce, mut n) = (0.0f64, 0.0, 0.0, 0.0, 0);
     let (mut t_from, mut t_to) = (None, None);
@@ -61,13 +61,12 @@ fn run_at(ppd: u32, ld: f64, d: f64, from: f64, to: f64, to_the_end: bool, cfl: 
     }
     let (t0, t1) = (t_from.expect("nose never reached the start of the stretch"), t_to.expect("nose never reached the end"));
     let fr = (from - to) * l / (t1 - t0) / (g * d).sqrt();
-    let rho = PipeConfig::default().density;
     let r = Run {
         fr,
         fr_max,
         a: a / n as f64,
         q: q / n as f64,
-        beta: pce / n as f64 / (rho * g * d) - 0.5 + 0.5 * fr * fr,
+        beta: pipe_isph::observe::head_above_cavity(pce / n as f64, fr, &cfg),
         arrival: s.observer().unwrap().nose_arrival_time().map(|t| t / tau),
     };
     println!("{ppd} particles across d, L/d {ld}, d {d} m, C {cfl}: {r:?}");

@@ -101,3 +101,34 @@ pub fn pressure_snapshot(path: &Path, parts: &Particles<'_>, length: f64, height
     root.present()?;
     Ok(())
 }
+
+/// A chart with plain f64 axes, as the examples' line charts use.
+pub type LineChart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+
+/// A labelled line through `pts`, solid or dashed (its legend mark drawn the same way), with a
+/// dot at each point.
+pub fn labelled_line<'a, DB: DrawingBackend + 'a>(
+    c: &mut LineChart<'a, DB>,
+    pts: &[(f64, f64)],
+    dots: &[(f64, f64)],
+    colour: RGBAColor,
+    dashed: bool,
+    label: String,
+) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    let style = colour.stroke_width(2);
+    if dashed {
+        c.draw_series(DashedLineSeries::new(pts.iter().copied(), 6, 4, style))?.label(label).legend(move |(x, y)| {
+            EmptyElement::at((x, y)) + PathElement::new([(0, 0), (6, 0)], style) + PathElement::new([(12, 0), (20, 0)], style)
+        });
+    } else {
+        c.draw_series(LineSeries::new(pts.iter().copied(), style))?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style));
+    }
+    c.draw_series(dots.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
+    Ok(())
+}

@@ -13,6 +13,10 @@ pub struct Summary {
     pub flow_ratio: f64,
     /// Time the nose reached the closed end over 2 (L/d) √(d/g) (0 if it did not).
     pub arrival_ratio: f64,
+    /// Head β of the still liquid ahead above the cavity's, in d, from the mean closed-end
+    /// pressure over the stretch (`observe::head_above_cavity`; Benjamin's nose for it runs at
+    /// Fr = ½ + β).
+    pub head: f64,
 }
 
 /// First time the nose passes `x` (linear interpolation between samples).
@@ -32,6 +36,8 @@ pub fn summarize(series: &[Outputs], cfg: &PipeConfig) -> Summary {
         let n = stretch.len().max(1) as f64;
         s.depth_ratio = stretch.iter().map(|o| o.cavity_depth).sum::<f64>() / n / d;
         s.flow_ratio = stretch.iter().map(|o| o.outflow_rate).sum::<f64>() / n / (0.25 * (g * d.powi(3)).sqrt());
+        let closed_end = stretch.iter().map(|o| o.closed_end_pressure).sum::<f64>() / n;
+        s.head = pipe_isph::observe::head_above_cavity(closed_end, s.froude_passage, cfg);
     }
     if let Some(t) = crossing(series, 0.1 * d) {
         s.arrival_ratio = t / (2.0 * (l / d) * (d / g).sqrt());
