@@ -2,7 +2,7 @@
 output (pipe.csv and vtk/). Needs numpy (the test venv has it). Usage, from the repository:
 
     cargo run --release --example pipe -- ratio=10 ppd=40 out=/tmp/s40
-    .venv/bin/python docs/experiments/nose_head.py /tmp/s40 [t0=0.4 t1=0.9 d=0.05]
+    .venv/bin/python docs/experiments/nose_head.py /tmp/s40 [t0=0.4 t1=0.9 d=0.05 noise=1]
 
 Benjamin (1968) with the still liquid ahead of the nose at a head g d (1 + beta) above the
 cavity's pressure (top-wall pressure ahead -rho c^2/2 + beta rho g d): mass, momentum and
@@ -12,6 +12,9 @@ Bernoulli give exactly Fr = h/d = 1/2 + beta. So Fr - 1/2 = beta + rest.
   p_ce = rho g d / 2 - rho c^2 / 2 + beta rho g d.
 - the Bernoulli head B = (p/rho + |u - u_nose|^2/2 + g y)/(g d) in bins of xi = x - x_f,
   on the free-surface particles and on all particles (1 + beta ahead of the nose).
+
+- with noise=1, the velocity noise round the nose: 1/2 <|u - u_smooth|^2> / (g d), u_smooth the
+  Shepard (Wendland, h = 1.5 dx, walls not mirrored) average of the neighbours' velocities.
 
 The nose speed c is the least-squares slope of x_f over [t0, t1].
 """
@@ -53,13 +56,15 @@ def main():
     beta = np.mean(pce[m]) / (RHO * G * d) - 0.5 + 0.5 * fr * fr
     print(f"Fr {fr:.4f}  beta {beta:+.4f}  rest Fr - 1/2 - beta {fr - 0.5 - beta:+.4f}  (t in [{t0}, {t1}] s)")
 
-    xi, b, fs_all = [], [], []
+    xi, b, fs_all, noise = [], [], [], []
     for path in sorted(glob.glob(out + "/vtk/*.vtk")):
         t, x, y, p, fs, u, v = read_vtk(path)
         if t0 <= t <= t1:
             xi.append((x - np.interp(t, tc, xf)) / d)
             b.append((p / RHO + 0.5 * ((u + c) ** 2 + v**2) + G * y) / (G * d))
             fs_all.append(fs)
+            if opt.get("noise") == "1":
+                noise.append(velocity_noise(x, y, u, v, xi[-1], fs, d))
     xi, b, fs_all = map(np.concatenate, (xi, b, fs_all))
     print("xi/d bin        B free surface (n)     B all particles")
     edges = [-2.0, -1.0, -0.25, -0.1, 0.0, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5]
@@ -68,6 +73,29 @@ def main():
         surf = inside & (fs_all == 1)
         bs = f"{np.mean(b[surf]):.4f} ({surf.sum():4d})" if surf.any() else "        -      "
         print(f"[{lo:5.2f}, {hi:5.2f})  {bs}      {np.mean(b[inside]):.4f}")
+    if noise:
+        names = ["ahead [-1.5, -0.25) d", "nose [-0.25, 0.5) d", "layer [0.5, 2) d", "surface particles [0, 2) d"]
+        means = np.nanmean(np.array(noise), axis=0)
+        print("velocity noise 1/2 <|u - u_smooth|^2> / (g d): " + ", ".join(f"{n} {m:.1e}" for n, m in zip(names, means)))
+
+
+def velocity_noise(x, y, u, v, xi, fs, d):
+    """Mean squared deviation from the kernel-smoothed velocity, /2/(g d), in four regions."""
+    sel = np.flatnonzero((xi > -1.5) & (xi < 2.0))
+    # the spacing from the particle area of the still liquid 1.5-3 d ahead (full section)
+    ahead = (xi > -3) & (xi < -1.5)
+    area = 1.5 * d * d / max(ahead.sum(), 1)
+    h = 1.5 * np.sqrt(area / (np.sqrt(3) / 2))
+    du2 = np.zeros(len(sel))
+    for k0 in range(0, len(sel), 2000):
+        k = sel[k0 : k0 + 2000]
+        r = np.hypot(x[k, None] - x[None, sel], y[k, None] - y[None, sel]) / h
+        w = np.where(r < 2, (1 - r / 2) ** 4 * (1 + 2 * r), 0.0)
+        us, vs = (w @ u[sel]) / w.sum(1), (w @ v[sel]) / w.sum(1)
+        du2[k0 : k0 + 2000] = (u[k] - us) ** 2 + (v[k] - vs) ** 2
+    xs, fss = xi[sel], fs[sel]
+    masks = [xs < -0.25, (xs >= -0.25) & (xs < 0.5), xs >= 0.5, (fss == 1) & (xs >= 0)]
+    return [0.5 * np.mean(du2[m]) / (G * d) if m.any() else np.nan for m in masks]
 
 
 if __name__ == "__main__":
