@@ -313,10 +313,7 @@ fn solvers() -> Vec<pipe_isph::solver::PpeSolver> {
     }
 }
 
-fn env_list<T: std::str::FromStr>(name: &str, default: &[T]) -> Vec<T>
-where
-    T: Clone,
-{
+fn env_list<T: std::str::FromStr + Clone>(name: &str, default: &[T]) -> Vec<T> {
     match std::env::var(name) {
         Ok(v) => v.split(',').filter_map(|x| x.parse().ok()).collect(),
         Err(_) => default.to_vec(),
@@ -580,7 +577,7 @@ fn nose(args: &[String]) {
         if xf < to * l || o.time > 4.0 * ld * (d / g).sqrt() {
             break;
         }
-        if xf > from * l || o.steps % every != 0 {
+        if xf > from * l || !o.steps.is_multiple_of(every) {
             continue;
         }
         let pp = s.particles();

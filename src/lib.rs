@@ -4,6 +4,9 @@
 //! The numerical core (`sph`, `isph`, `scene`, `observe`) knows nothing of FFI or FMI;
 //! `ffi::capi` and `ffi::fmi2` are thin layers over [`Solver`].
 
+// `!(x > 0.0)` is how this crate rejects NaN together with the out-of-range values: kept.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod config;
 pub mod error;
 pub mod isph;

@@ -184,7 +184,7 @@ impl Geometry {
             if di < 0.0 {
                 return false;
             }
-            let g = if kind % 2 == 0 { w.glide } else { -w.glide };
+            let g = if kind.is_multiple_of(2) { w.glide } else { -w.glide };
             let (dk, tk) = w.local(xk, yk);
             let s = di + dk;
             // crossing of the segment i → ghost(k), moved back by half the glide: the same

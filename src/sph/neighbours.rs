@@ -207,7 +207,7 @@ mod tests {
             assert_eq!(got, want, "particle {i}");
             for nb in cells.of(i) {
                 let j = nb.j as usize;
-                let wt = if j % 3 == 0 { 0.5 } else { 1.0 };
+                let wt = if j.is_multiple_of(3) { 0.5 } else { 1.0 };
                 assert_eq!((nb.rx, nb.ry), (x[i] - x[j], y[i] - y[j]));
                 assert!((nb.w - wt * k.w(nb.rx.hypot(nb.ry))).abs() < 1e-15);
             }

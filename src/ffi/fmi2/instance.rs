@@ -681,7 +681,7 @@ fn check_outputs(o: &Outputs) -> Res<()> {
 }
 
 /// Call the master's logger with the message as data ("%s"), never as a format.
-pub fn call_logger(
+pub(crate) fn call_logger(
     logger: fmi2CallbackLogger,
     env: fmi2ComponentEnvironment,
     instance: &CString,
