@@ -15,6 +15,7 @@ pub mod outputs;
 pub mod scene;
 pub mod solver;
 pub mod sph;
+pub mod theory;
 pub mod vtk;
 
 pub mod ffi;

@@ -2,6 +2,7 @@
 //! at 28 particles across d (≈ 3 min on 2 cores): at 28 ppd, 2026-12-15: Fr 0.4899, h/d 0.4937,
 //! q 1.014, arrival 40.6 √(d/g); Benjamin at that h/d 0.4979.
 
+use pipe_isph::theory::BenjaminNose;
 use pipe_isph::{Method, PipeConfig, SceneConfig, Solver};
 
 /// What a horizontal run measured while the nose travelled from `from`·L to `to`·L.
@@ -20,6 +21,29 @@ struct Run {
     beta: f64,
     /// Nose arrival at the closed end [√(d/g)], if the run went that far.
     arrival: Option<f64>,
+    /// The face's rms distance from Benjamin's exact face, in particle rows dy (`face_rows`),
+    /// averaged over the nose's passage of 0.7, 0.6, 0.5 and 0.4 L.
+    face_rows: f64,
+}
+
+/// Benjamin's exact nose, computed once.
+fn exact_nose() -> &'static BenjaminNose {
+    static NOSE: std::sync::OnceLock<BenjaminNose> = std::sync::OnceLock::new();
+    NOSE.get_or_init(|| BenjaminNose::solve(30).expect("the exact nose converges"))
+}
+
+/// The rms distance, in particle rows dy, of the nose's face from Benjamin's exact face with its
+/// apex fitted along the top wall: the free-surface particles from one row under the wall down
+/// to 0.55 d, from 0.3 d ahead of the observer's nose position to 1.2 d behind it.
+fn face_rows(s: &Solver, d: f64) -> f64 {
+    let (p, dy, xf) = (s.particles(), s.particle_volume() / s.spacing(), s.outputs().front_position);
+    let face: Vec<(f64, f64)> = (0..p.x.len())
+        .filter(|&i| p.free_surface[i] != 0 && (xf - 0.3 * d..xf + 1.2 * d).contains(&p.x[i]) && (0.55 * d..d - dy).contains(&p.y[i]))
+        .map(|i| (p.x[i] / d, p.y[i] / d))
+        .collect();
+    let mean_square = |x0: f64| face.iter().map(|&(x, y)| exact_nose().distance_to_face(x0, x, y).powi(2)).sum::<f64>() / face.len() as f64;
+    let best = (0..=240).map(|k| mean_square(xf / d - 0.4 + 0.0025 * k as f64)).fold(f64::INFINITY, f64::min);
+    best.sqrt() * d / dy
 }
 
 fn run(ppd: u32, ld: f64, d: f64, from: f64, to: f64, to_the_end: bool) -> Run {
@@ -35,6 +59,7 @@ fn run_at(ppd: u32, ld: f64, d: f64, from: f64, to: f64, to_the_end: bool, cfl: 
     let tau = (d / g).sqrt();
     let (mut fr_max, mut a, mut q, mut pce, mut n) = (0.0f64, 0.0, 0.0, 0.0, 0);
     let (mut t_from, mut t_to) = (None, None);
+    let (mut faces, mut next_face) = (Vec::new(), 0.7);
     while s.time() < 4.0 * ld * tau {
         s.step().unwrap();
         let o = s.outputs();
@@ -48,6 +73,10 @@ fn run_at(ppd: u32, ld: f64, d: f64, from: f64, to: f64, to_the_end: bool, cfl: 
             q += o.outflow_rate / (0.25 * (g * d * d * d).sqrt());
             pce += o.closed_end_pressure;
             n += 1;
+            if xf <= next_face * l && next_face > to + 0.05 {
+                faces.push(face_rows(&s, d));
+                next_face -= 0.1;
+            }
             if xf <= to * l {
                 t_to = Some(o.time);
                 if !to_the_end {
@@ -68,6 +97,7 @@ fn run_at(ppd: u32, ld: f64, d: f64, from: f64, to: f64, to_the_end: bool, cfl: 
         q: q / n as f64,
         beta: pipe_isph::observe::head_above_cavity(pce / n as f64, fr, &cfg),
         arrival: s.observer().unwrap().nose_arrival_time().map(|t| t / tau),
+        face_rows: faces.iter().sum::<f64>() / faces.len() as f64,
     };
     println!("{ppd} particles across d, L/d {ld}, d {d} m, C {cfl}: {r:?}");
     r
@@ -125,6 +155,17 @@ fn nose_runs_at_the_speed_its_head_allows() {
     let r = long_run();
     let rest = r.fr - 0.5 - r.beta;
     assert!(rest.abs() < 0.015, "Fr {} against ½ + β = {} (β = {}): {rest:+} unexplained", r.fr, 0.5 + r.beta, r.beta);
+}
+
+/// The nose's shape against Benjamin's exact nose (`theory::BenjaminNose`, computed apart from
+/// the particles): the face from the top wall down to 0.55 d lies within half a particle row
+/// (rms) of the exact face. The free-surface particles sit about half a row inside the surface,
+/// which the fitted apex takes up along the inclined face; what is left is the face's shape
+/// and the particles' scatter.
+#[test]
+fn nose_has_benjamins_shape() {
+    let r = long_run();
+    assert!(r.face_rows < 0.5, "the face lies {} rows (rms) from Benjamin's", r.face_rows);
 }
 
 /// A consistent scheme's answer must not hang on the time step: halving it may move the nose's

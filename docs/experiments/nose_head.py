@@ -44,9 +44,10 @@ def read_vtk(path):
     return t, xy[:, 0], xy[:, 1], p, fs, uv[:, 0], uv[:, 1]
 
 
-def main():
-    out = sys.argv[1]
-    opt = dict(a.split("=") for a in sys.argv[2:])
+def nose_run(argv):
+    """The run's directory, options, nose track and, over [t0, t1], c, Fr and the head beta."""
+    out = argv[1]
+    opt = dict(a.split("=") for a in argv[2:])
     t0, t1, d = float(opt.get("t0", 0.4)), float(opt.get("t1", 0.9)), float(opt.get("d", 0.05))
     csv = np.genfromtxt(out + "/pipe.csv", delimiter=",", names=True)
     tc, xf, pce = csv["time"], csv["front_position"], csv["closed_end_pressure"]
@@ -54,6 +55,11 @@ def main():
     c = -np.polyfit(tc[m], xf[m], 1)[0]
     fr = c / np.sqrt(G * d)
     beta = np.mean(pce[m]) / (RHO * G * d) - 0.5 + 0.5 * fr * fr
+    return out, opt, t0, t1, d, tc, xf, c, fr, beta
+
+
+def main():
+    out, opt, t0, t1, d, tc, xf, c, fr, beta = nose_run(sys.argv)
     print(f"Fr {fr:.4f}  beta {beta:+.4f}  rest Fr - 1/2 - beta {fr - 0.5 - beta:+.4f}  (t in [{t0}, {t1}] s)")
 
     xi, b, fs_all, noise = [], [], [], []
