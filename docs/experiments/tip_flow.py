@@ -8,13 +8,14 @@ venv has it). Usage, from the repository:
 It takes the particle row next to the top wall (d - y < dx), upstream of the apex (the
 contact.rs rule: the most upstream free-surface particle within 1.5 dy of the wall, carried up
 the 60-degree face), bins it by the distance upstream in dx and prints, per bin, the kinetic
-energy relative to the nose K = |u - u_nose|^2/(2 g d), the exact nose's K on the wall at the
-bin's centre, their difference, and p/(rho g d). Last, the face's rms distance from the exact
+energy relative to the nose K = |u - u_nose|^2/(2 g d), the exact nose's K on the wall at each
+particle's distance r from the apex, their difference, and p/(rho g d). Last, the face's rms distance from the exact
 face in particle rows dy, the apex fitted along the wall, as tests/physics_pipe.rs measures it
 (the free-surface particles from one row under the wall down to 0.55 d, from 0.3 d ahead of the
 observer's nose to 1.2 d behind it). In the exact nose K falls to 0 at the apex
-(the stagnation point); beside the wall dK/dy = 0, so the row's K is the wall's up to O(dy^2)
-away from the apex.
+(the stagnation point). Near the apex K depends on r alone (|u|^2 = sqrt(3) g r at any angle in
+the 120-degree corner), and beside the wall dK/dy = 0 further out, so the wall's K at the
+particle's r is the reference in both places.
 """
 import glob
 import sys
@@ -56,11 +57,11 @@ def main():
     n = d / np.mean(dxs)
     print(f"{out}: {n:.1f} dx across d, Fr {fr:.4f}, beta {beta:+.4f}, {len(rows)} frames")
     r_wall, k_wall = top_wall(a_n, f_exact)
-    print("  upstream of the apex [dx]   n   K       exact K on the wall   difference   p/(rho g d)")
+    print("  upstream of the apex [dx]   n   K       exact K at r          difference   p/(rho g d)")
     for lo in range(0, 8):
         s = (a[:, 0] >= lo) & (a[:, 0] < lo + 1)
         if s.any():
-            ke = np.interp((lo + 0.5) / n, r_wall, k_wall)
+            ke = np.interp(a[s, 1], r_wall, k_wall).mean()
             print(f"  [{lo}, {lo + 1})                  {s.sum():4d}  {a[s, 2].mean():.4f}  {ke:.4f}                {a[s, 2].mean() - ke:+.4f}      {a[s, 3].mean():+.4f}")
     print(f"  the face's rms distance from the exact face: {np.mean(faces):.2f} rows (mean over the frames)")
 
