@@ -116,7 +116,7 @@ fn run(cfg: PipeConfig, fonts: bool) -> Result<Row, Box<dyn std::error::Error>> 
             thirds = cross_section(&solver, o.front_position + 0.5 * d, d);
             if fonts {
                 let path = format!("out/inclined_{}.png", cfg.inclination_deg);
-                plot::pressure_snapshot(path.as_ref(), &solver.particles(), l, d, o.front_position, o.time)?;
+                plot::pressure_snapshot(path.as_ref(), &solver.particles(), l, d, o.front_position, o.time, &[])?;
             }
         }
         if solver.observer().and_then(|ob| ob.nose_arrival_time()).is_some() || o.time >= 100.0 * (l / d) * tau {

@@ -8,7 +8,8 @@
 //! cfl, out (directory), until (arrival|emptied: stop when the nose
 //! reaches the closed end, default, or when less than 5% of the liquid is left). Writes into out/ (default ./out):
 //! pipe.csv (every sample), front.png (x_f(t) beside Benjamin), snapshot.png (particles coloured
-//! by pressure), vtk/pipe_NNNN.vtk (ParaView).
+//! by pressure, Benjamin's exact face drawn over the nose in a horizontal tube),
+//! vtk/pipe_NNNN.vtk (ParaView).
 
 #[path = "support/plot.rs"]
 mod plot;
@@ -17,6 +18,7 @@ mod sampling;
 #[path = "support/summary.rs"]
 mod summary;
 
+use pipe_isph::theory::BenjaminNose;
 use pipe_isph::{vtk, Method, PipeConfig, SceneConfig, Scheme, Solver};
 use std::io::Write;
 use std::path::PathBuf;
@@ -110,7 +112,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             next_vtk += 0.05 * t_theory;
         }
         if !snapshot_written && o.front_position < 0.5 * length && plot::init_font() {
-            plot::pressure_snapshot(&out.join("snapshot.png"), &solver.particles(), length, height, o.front_position, o.time)?;
+            let face = exact_face(&solver, &cfg);
+            plot::pressure_snapshot(&out.join("snapshot.png"), &solver.particles(), length, height, o.front_position, o.time, &face)?;
             snapshot_written = true;
         }
         let obs = solver.observer().expect("a pipe scene");
@@ -145,9 +148,27 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     if plot::init_font() {
         plot::front_chart(&out.join("front.png"), &series, length, height, gravity)?;
         if !snapshot_written {
-            plot::pressure_snapshot(&out.join("snapshot.png"), &solver.particles(), length, height, o.front_position, o.time)?;
+            plot::pressure_snapshot(&out.join("snapshot.png"), &solver.particles(), length, height, o.front_position, o.time, &[])?;
         }
         println!("wrote {0}/pipe.csv, {0}/front.png, {0}/snapshot.png, {0}/vtk/ ({frame} frames)", out.display());
     }
     Ok(())
+}
+
+/// Benjamin's exact face placed on the nose by `BenjaminNose::fit`, in metres (horizontal tubes;
+/// empty otherwise or without a face to fit), and the fit's rms distance printed in particle rows.
+fn exact_face(solver: &Solver, cfg: &PipeConfig) -> Vec<(f64, f64)> {
+    if cfg.inclination_deg != 0.0 {
+        return Vec::new();
+    }
+    let (p, d, dy) = (solver.particles(), cfg.height, solver.particle_volume() / solver.spacing());
+    let nose = BenjaminNose::solve(30);
+    let fit = nose.as_ref().and_then(|n| n.fit(p.x, p.y, p.free_surface, solver.outputs().front_position, d, dy));
+    match (nose, fit) {
+        (Some(nose), Some(fit)) => {
+            println!("the nose's face lies {:.2} particle rows (rms) from Benjamin's exact face (theory::BenjaminNose)", fit.rms / dy);
+            nose.face.iter().map(|q| (fit.apex + q[0] * d, q[1] * d)).collect()
+        }
+        _ => Vec::new(),
+    }
 }

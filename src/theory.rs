@@ -121,6 +121,38 @@ impl BenjaminNose {
     pub fn distance_to_face(&self, x0: f64, x: f64, y: f64) -> f64 {
         self.face.iter().map(|p| (x - x0 - p[0]).hypot(y - p[1])).fold(f64::INFINITY, f64::min)
     }
+
+    /// The exact face fitted to a run's nose: the free-surface particles (`free_surface` ≠ 0)
+    /// from one row dy under the top wall y = d down to 0.55 d, from 0.3 d ahead of the
+    /// observer's nose position `nose` to 1.2 d behind it; the apex slides along the wall
+    /// (0.4 d ahead of `nose` to 0.2 d behind it, steps of 0.0025 d) to the least rms distance.
+    /// Lengths in metres; None with fewer than 5 such particles.
+    pub fn fit(&self, x: &[f64], y: &[f64], free_surface: &[u8], nose: f64, d: f64, dy: f64) -> Option<FaceFit> {
+        let face: Vec<(f64, f64)> = (0..x.len())
+            .filter(|&i| free_surface[i] != 0 && (nose - 0.3 * d..nose + 1.2 * d).contains(&x[i]) && (0.55 * d..d - dy).contains(&y[i]))
+            .map(|i| (x[i] / d, y[i] / d))
+            .collect();
+        if face.len() < 5 {
+            return None;
+        }
+        let mean_square = |x0: f64| face.iter().map(|&(x, y)| self.distance_to_face(x0, x, y).powi(2)).sum::<f64>() / face.len() as f64;
+        let (apex, ms) = (0..=240)
+            .map(|k| nose / d - 0.4 + 0.0025 * k as f64)
+            .map(|x0| (x0, mean_square(x0)))
+            .fold((f64::NAN, f64::INFINITY), |best, c| if c.1 < best.1 { c } else { best });
+        Some(FaceFit { apex: apex * d, rms: ms.sqrt() * d, particles: face.len() })
+    }
+}
+
+/// The exact face fitted to a run's nose (`BenjaminNose::fit`).
+#[derive(Clone, Copy, Debug)]
+pub struct FaceFit {
+    /// Apex on the top wall [m].
+    pub apex: f64,
+    /// Rms distance of the face's particles from the exact face [m].
+    pub rms: f64,
+    /// How many particles the fit used.
+    pub particles: usize,
 }
 
 #[cfg(test)]

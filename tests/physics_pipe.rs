@@ -32,18 +32,11 @@ fn exact_nose() -> &'static BenjaminNose {
     NOSE.get_or_init(|| BenjaminNose::solve(30).expect("the exact nose converges"))
 }
 
-/// The rms distance, in particle rows dy, of the nose's face from Benjamin's exact face with its
-/// apex fitted along the top wall: the free-surface particles from one row under the wall down
-/// to 0.55 d, from 0.3 d ahead of the observer's nose position to 1.2 d behind it.
+/// The rms distance, in particle rows dy, of the nose's face from Benjamin's exact face
+/// (`BenjaminNose::fit`); NaN if the fit found no face.
 fn face_rows(s: &Solver, d: f64) -> f64 {
-    let (p, dy, xf) = (s.particles(), s.particle_volume() / s.spacing(), s.outputs().front_position);
-    let face: Vec<(f64, f64)> = (0..p.x.len())
-        .filter(|&i| p.free_surface[i] != 0 && (xf - 0.3 * d..xf + 1.2 * d).contains(&p.x[i]) && (0.55 * d..d - dy).contains(&p.y[i]))
-        .map(|i| (p.x[i] / d, p.y[i] / d))
-        .collect();
-    let mean_square = |x0: f64| face.iter().map(|&(x, y)| exact_nose().distance_to_face(x0, x, y).powi(2)).sum::<f64>() / face.len() as f64;
-    let best = (0..=240).map(|k| mean_square(xf / d - 0.4 + 0.0025 * k as f64)).fold(f64::INFINITY, f64::min);
-    best.sqrt() * d / dy
+    let (p, dy) = (s.particles(), s.particle_volume() / s.spacing());
+    exact_nose().fit(p.x, p.y, p.free_surface, s.outputs().front_position, d, dy).map_or(f64::NAN, |f| f.rms / dy)
 }
 
 fn run(ppd: u32, ld: f64, d: f64, from: f64, to: f64, to_the_end: bool) -> Run {

@@ -54,8 +54,18 @@ pub fn front_chart(path: &Path, series: &[(f64, f64)], length: f64, height: f64,
     Ok(())
 }
 
-/// Particles coloured by pressure: the whole tube on top, a window around `focus` below.
-pub fn pressure_snapshot(path: &Path, parts: &Particles<'_>, length: f64, height: f64, focus: f64, time: f64) -> Res {
+/// Particles coloured by pressure: the whole tube on top, a window around `focus` below, with
+/// `exact_face` (Benjamin's exact face placed on the nose, in metres; may be empty) drawn red
+/// over it.
+pub fn pressure_snapshot(
+    path: &Path,
+    parts: &Particles<'_>,
+    length: f64,
+    height: f64,
+    focus: f64,
+    time: f64,
+    exact_face: &[(f64, f64)],
+) -> Res {
     let (w, h) = (1400u32, 620u32);
     let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
     root.fill(&WHITE)?;
@@ -73,8 +83,10 @@ pub fn pressure_snapshot(path: &Path, parts: &Particles<'_>, length: f64, height
     for (k, (area, (x0, x1))) in areas.iter().zip(windows).enumerate() {
         let title = if k == 0 {
             format!("t = {time:.3} s, pressure {p_min:.0} (dark) to {p_max:.0} Pa (yellow), 1st-99th percentile")
-        } else {
+        } else if exact_face.is_empty() {
             "around the cavity nose".to_string()
+        } else {
+            "around the cavity nose; red: Benjamin's exact face (theory::BenjaminNose), apex fitted".to_string()
         };
         let mut chart = ChartBuilder::on(area)
             .caption(title, ("sans-serif", 18))
@@ -96,6 +108,9 @@ pub fn pressure_snapshot(path: &Path, parts: &Particles<'_>, length: f64, height
         let walls = [vec![(0.0, height), (0.0, 0.0)], vec![(0.0, 0.0), (length, 0.0)], vec![(0.0, height), (length, height)]];
         for wall in walls {
             chart.draw_series(LineSeries::new(wall, BLACK.stroke_width(2)))?;
+        }
+        if k == 1 && !exact_face.is_empty() {
+            chart.draw_series(LineSeries::new(exact_face.iter().copied(), RED.stroke_width(2)))?;
         }
     }
     root.present()?;
