@@ -14,8 +14,11 @@
 //! is real on the walls, 1 upstream, and has the 120° stagnation corner (ζ ∝ f^{1/3}) at the
 //! apex. Newton's method fits a₁..a_N and F = c/√(gd) to Bernoulli on the free surface,
 //! |ζ|²/2 + (y − 1)/F² = 0, at N + 1 points, y integrated from dz = df/ζ down from the apex
-//! (0, 1). F is not imposed: it comes out ½ (0.49981, 0.49990, 0.49993 at N = 30, 45, 60; the
-//! series converges slowly only because of the layer's approach to uniform flow downstream).
+//! (0, 1). F is not imposed: it comes out ½ (0.49981, 0.49990, 0.49993 at N = 30, 45, 60).
+//! The face is converged to 10⁻³ d up to 1.2 d behind the apex (N = 30 against 90). Further
+//! downstream the series converges slowly: the layer's exponential approach to uniform flow is a
+//! fractional power of (1 − σ) at σ = 1. So the layer far behind is not this solution's to
+//! give: at N = 60 it is 0.507 d at 3 d behind the apex, where it is ½ d.
 
 use nalgebra::{Complex, DMatrix, DVector};
 use std::f64::consts::PI;

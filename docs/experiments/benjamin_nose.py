@@ -17,6 +17,9 @@ real on the walls, 1 upstream, and with the 120-degree stagnation corner (zeta ~
 apex. N + 1 unknowns (a_n and F = c/sqrt(g d)) are found by Newton's method from Bernoulli on
 the free surface at N + 1 points, |zeta|^2/2 + (y - 1)/F^2 = 0, y from integrating
 dz = df/zeta from the apex (0, 1). F is not imposed: it comes out 1/2 as the order grows.
+The face is converged to 1e-3 d up to 1.2 d behind the apex (order 30 against 90); further
+downstream the series converges slowly (the layer's approach to uniform flow is a fractional
+power of 1 - sigma at sigma = 1): at order 60 the layer is 0.507 d at 3 d, where it is 0.5 d.
 """
 import sys
 
