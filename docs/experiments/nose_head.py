@@ -13,6 +13,9 @@ Bernoulli give exactly Fr = h/d = 1/2 + beta. So Fr - 1/2 = beta + rest.
 - the Bernoulli head B = (p/rho + |u - u_nose|^2/2 + g y)/(g d) in bins of xi = x - x_f,
   on the free-surface particles and on all particles (1 + beta ahead of the nose).
 
+- with layer=1, per VTK frame, at slabs +-0.25 d around 1.5, 3, 4.5, 6 and 8 d behind the
+  nose: the liquid depth h/d, the mean lab speed u/sqrt(g d), and the Bernoulli head of the
+  slab's free-surface particles in the nose's frame.
 - with noise=1, the velocity noise round the nose: 1/2 <|u - u_smooth|^2> / (g d), u_smooth the
   Shepard (Wendland, h = 1.5 dx, walls not mirrored) average of the neighbours' velocities.
 
@@ -62,6 +65,8 @@ def main():
     out, opt, t0, t1, d, tc, xf, c, fr, beta = nose_run(sys.argv)
     print(f"Fr {fr:.4f}  beta {beta:+.4f}  rest Fr - 1/2 - beta {fr - 0.5 - beta:+.4f}  (t in [{t0}, {t1}] s)")
 
+    if opt.get("layer") == "1":
+        layer(out, tc, xf, c, d)
     xi, b, fs_all, noise = [], [], [], []
     for path in sorted(glob.glob(out + "/vtk/*.vtk")):
         t, x, y, p, fs, u, v = read_vtk(path)
@@ -83,6 +88,28 @@ def main():
         names = ["ahead [-1.5, -0.25) d", "nose [-0.25, 0.5) d", "layer [0.5, 2) d", "surface particles [0, 2) d"]
         means = np.nanmean(np.array(noise), axis=0)
         print("velocity noise 1/2 <|u - u_smooth|^2> / (g d): " + ", ".join(f"{n} {m:.1e}" for n, m in zip(names, means)))
+
+
+def layer(out, tc, xf, c, d):
+    """Depth, lab speed and surface head in slabs behind the nose, frame by frame."""
+    sq = np.sqrt(G * d)
+    print("t [s], x_f/d | slab centre behind x_f [d]: h/d, u/sqrt(gd) (lab), surface head (nose frame)")
+    for path in sorted(glob.glob(out + "/vtk/*.vtk")):
+        t, x, y, p, fs, u, v = read_vtk(path)
+        xn = np.interp(t, tc, xf)
+        ahead = (x > xn - 3 * d) & (x < xn - 1.5 * d)
+        if not ahead.any():
+            continue
+        area = 1.5 * d * d / ahead.sum()
+        cols = []
+        for k in (1.5, 3.0, 4.5, 6.0, 8.0):
+            m = np.abs(x - xn - k * d) < 0.25 * d
+            s = m & (fs == 1)
+            if not s.any() or xn + (k + 0.25) * d > x.max():
+                continue
+            head = np.mean((p[s] / RHO + 0.5 * ((u[s] + c) ** 2 + v[s] ** 2) + G * y[s]) / (G * d))
+            cols.append(f"{k:.1f}: {m.sum() * area / (0.5 * d * d):.3f} {u[m].mean() / sq:+.3f} {head:.3f}")
+        print(f"{t:.2f}, {xn / d:5.2f} | " + " | ".join(cols))
 
 
 def velocity_noise(x, y, u, v, xi, fs, d):
