@@ -2,7 +2,8 @@
 //! after one end is suddenly opened (Galhoz 2017), validated against Benjamin (1968).
 //!
 //! The numerical core (`sph`, `isph`, `scene`, `observe`) knows nothing of FFI or FMI;
-//! `ffi::capi` and `ffi::fmi2` are thin layers over [`Solver`].
+//! `ffi::capi` and `ffi::fmi2` are thin layers over [`Solver`]. `theory` holds Benjamin's exact
+//! nose, the reference the tests and figures compare with; the solver does not use it.
 
 // `!(x > 0.0)` is how this crate rejects NaN together with the out-of-range values: kept.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]

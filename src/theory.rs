@@ -163,7 +163,7 @@ mod tests {
     use super::*;
 
     /// Benjamin's energy-conserving nose runs at F = ½ and leaves the wall at 60° (Stokes's
-    /// 120° corner), and its layer tends to h = d/2.
+    /// 120° corner); the face reaches more than d behind the apex.
     #[test]
     fn the_exact_nose_runs_at_one_half() {
         let nose = BenjaminNose::solve(30).expect("Newton converged");
