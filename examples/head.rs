@@ -9,14 +9,10 @@
 //! (Fr − ½, β and R against 1/N with their fitted lines; docs/validation.md, "The head of the
 //! liquid ahead"). `cone=on,off` took 964 s on the shared 2-core host (fourteenth session).
 
-#[path = "support/closed_end_run.rs"]
-mod closed_end_run;
-#[path = "support/plot.rs"]
-mod plot;
-#[path = "support/sampling.rs"]
-mod sampling;
-#[path = "support/summary.rs"]
-mod summary;
+#[path = "support/mod.rs"]
+mod support;
+
+use support::{closed_end_run, plot, summary};
 
 use pipe_isph::Method;
 use plotters::prelude::*;

@@ -10,10 +10,10 @@
 //! it). Writes out/inclined.csv, out/inclined.png (Fr against θ) and out/inclined_<θ>.png
 //! (particles coloured by pressure when the nose is at mid-length).
 
-#[path = "support/plot.rs"]
-mod plot;
-#[path = "support/summary.rs"]
-mod summary;
+#[path = "support/mod.rs"]
+mod support;
+
+use support::{plot, summary};
 
 use pipe_isph::{Method, Outputs, PipeConfig, SceneConfig, Solver};
 use plotters::prelude::*;

@@ -11,12 +11,10 @@
 //! by pressure, Benjamin's exact face drawn over the nose in a horizontal tube),
 //! vtk/pipe_NNNN.vtk (ParaView).
 
-#[path = "support/plot.rs"]
-mod plot;
-#[path = "support/sampling.rs"]
-mod sampling;
-#[path = "support/summary.rs"]
-mod summary;
+#[path = "support/mod.rs"]
+mod support;
+
+use support::{plot, sampling, summary};
 
 use pipe_isph::theory::BenjaminNose;
 use pipe_isph::{vtk, Method, PipeConfig, SceneConfig, Scheme, Solver};

@@ -7,14 +7,10 @@
 //! out/<name>.png (|Fr − ½| against wall time, one curve per scheme and shifting coefficient A,
 //! `Method::shift_coefficient`).
 
-#[path = "support/closed_end_run.rs"]
-mod closed_end_run;
-#[path = "support/plot.rs"]
-mod plot;
-#[path = "support/sampling.rs"]
-mod sampling;
-#[path = "support/summary.rs"]
-mod summary;
+#[path = "support/mod.rs"]
+mod support;
+
+use support::{closed_end_run, plot, summary};
 
 use pipe_isph::{Method, PipeConfig, Scheme};
 use plotters::prelude::*;

@@ -12,14 +12,10 @@
 //! Prints a Markdown table (for docs/validation.md) and writes out/<name>.csv and out/<name>.png
 //! (Fr by passage against C, one curve per resolution and cone setting, Benjamin's ½ marked).
 
-#[path = "support/closed_end_run.rs"]
-mod closed_end_run;
-#[path = "support/plot.rs"]
-mod plot;
-#[path = "support/sampling.rs"]
-mod sampling;
-#[path = "support/summary.rs"]
-mod summary;
+#[path = "support/mod.rs"]
+mod support;
+
+use support::{closed_end_run, plot, summary};
 
 use pipe_isph::{Method, PipeConfig};
 use plotters::prelude::*;

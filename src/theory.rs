@@ -143,7 +143,7 @@ impl BenjaminNose {
             .map(|k| nose / d - 0.4 + 0.0025 * k as f64)
             .map(|x0| (x0, mean_square(x0)))
             .fold((f64::NAN, f64::INFINITY), |best, c| if c.1 < best.1 { c } else { best });
-        Some(FaceFit { apex: apex * d, rms: ms.sqrt() * d, particles: face.len() })
+        Some(FaceFit { apex: apex * d, rms: ms.sqrt() * d })
     }
 }
 
@@ -154,8 +154,6 @@ pub struct FaceFit {
     pub apex: f64,
     /// Rms distance of the face's particles from the exact face [m].
     pub rms: f64,
-    /// How many particles the fit used.
-    pub particles: usize,
 }
 
 #[cfg(test)]

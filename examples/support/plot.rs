@@ -1,5 +1,4 @@
 //! Figures for the examples (PNG via plotters). Kept out of the library: the core draws nothing.
-#![allow(dead_code)] // each example uses a part of it
 
 use pipe_isph::Particles;
 use plotters::prelude::*;
