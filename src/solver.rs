@@ -70,7 +70,7 @@ pub struct Solver {
 
 const MAGIC: &[u8; 8] = b"PISPHST\0";
 /// Bumped whenever `State` changes layout (6: `Method::gradient_about_neighbour_fit`).
-const VERSION: u32 = 7;
+const VERSION: u32 = 8;
 
 impl Solver {
     /// Validate the configuration and lay down the initial particles.
@@ -92,6 +92,7 @@ impl Solver {
             fs: vec![0; n],
             last_dt: 0.0,
             residual: Vec::new(),
+            nose_speed: Default::default(),
         };
         let geometry = scene::geometry(&scene, H_OVER_DX * lat.dx, lat.dx, lat.dy);
         let pool = build_pool(method.threads)?;

@@ -8,11 +8,12 @@ fn a_diverging_run_names_step_and_quantity() {
     // Courant number 1: a particle may cross a whole spacing per step. The scheme mostly holds
     // even at that since the tenth session (the gradient about the neighbours' fit), so which
     // tube breaks is a matter of chance: the thin film left draining after the nose's arrival
-    // puts a particle through the bottom wall by more than dx. Measured 2026-12-18: 8 across d,
-    // L/d 5 at step 300; 10, L/d 10 at step 985; 16, L/d 5 at step 900 (12, L/d 10, this test's
-    // tube until then, now empties). The first that diverges is checked; none diverging fails.
+    // puts a particle through a wall by more than dx. Measured 2026-12-22 (seventeenth session,
+    // with the contact's stagnation): 12 across d, L/d 10 at step 859; 8, L/d 10 at step 904;
+    // 8, L/d 5, 10, L/d 10 and 16, L/d 5 now empty (they broke at steps 300, 985 and 900 on
+    // 2026-12-18). The first that diverges is checked; none diverging fails.
     let mut failure = None;
-    'tubes: for (ppd, ld) in [(8, 5.0), (10, 10.0), (16, 5.0)] {
+    'tubes: for (ppd, ld) in [(12, 10.0), (8, 10.0), (8, 5.0), (10, 10.0), (16, 5.0)] {
         let cfg = PipeConfig { length: ld * 0.05, height: 0.05, particles_per_height: ppd, ..Default::default() };
         let mut s = Solver::new(SceneConfig::Pipe(cfg), Method { cfl: 1.0, ..Default::default() }).unwrap();
         for _ in 0..20_000 {

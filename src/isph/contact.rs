@@ -14,6 +14,16 @@
 /// 0.5 d at 20 particles across d (docs/validation.md).
 pub const CONE_REACH: f64 = 0.4;
 
+/// Reach of the stagnation condition round the contact, in particle spacings: the surface
+/// particles that close (a particle-scale condition, like the kernel's reach) carry the pressure
+/// of a stagnation point at the contact. From 2 to 4 dx, Fr moves by 0.0008 at 20 and 0.0003 at
+/// 40 particles across d, within the runs' scatter (docs/validation.md).
+pub const STAGNATION_REACH_DX: f64 = 3.0;
+
+/// Time over which the contact's advance is averaged for the nose's speed, in √(d/g): long
+/// against a particle's passage of the contact, short against the nose's passage of the tube.
+pub const NOSE_SPEED_TIME: f64 = 0.7;
+
 /// The cone at one instant: apex (xc, yc) on the top wall, slope k [Pa/m], reach r0 [m].
 #[derive(Clone, Copy, Debug)]
 pub struct ContactCone {
@@ -77,10 +87,46 @@ impl ContactCone {
         (-self.k * r * chi, [ds * rx / r, ds * ry / r])
     }
 
+    /// Benjamin's contact is a stagnation point of the steady flow in the nose's frame, so
+    /// Bernoulli from it gives the pressure round it: p = ρ (g·(x − x_c) − |u − u_nose|²/2),
+    /// with (u_rel, v) the velocity relative to the nose. Without it the particles pick another
+    /// member of the family of steady cavity flows: one whose liquid passes the contact with
+    /// kinetic energy β g d and whose nose runs at Fr = ½ + β (docs/validation.md).
+    #[inline]
+    pub fn stagnation_pressure(&self, x: f64, y: f64, u_rel: f64, v: f64, gravity: [f64; 2], rho: f64) -> f64 {
+        rho * (gravity[0] * (x - self.xc) + gravity[1] * (y - self.yc) - 0.5 * (u_rel * u_rel + v * v))
+    }
+
     /// Whether (x, y) lies within `reach` of the apex.
     #[inline]
     pub fn within(&self, x: f64, y: f64, reach: f64) -> bool {
         (x - self.xc).powi(2) + (y - self.yc).powi(2) <= reach * reach
+    }
+}
+
+/// The contact's speed of advance toward the closed end (−dx_c/dt), a running mean over a time
+/// τ of its positions step by step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct NoseSpeed {
+    last: Option<(f64, f64)>,
+    mean: Option<f64>,
+}
+
+impl NoseSpeed {
+    /// Takes the contact at xc at time t; returns the mean speed once there is one and the
+    /// contact advances (a step retried at the same time leaves the mean as it was).
+    pub fn update(&mut self, xc: f64, t: f64, tau: f64) -> Option<f64> {
+        match self.last {
+            Some((xp, tp)) if t > tp => {
+                let raw = (xp - xc) / (t - tp);
+                let w = ((t - tp) / tau).min(1.0);
+                self.mean = Some(self.mean.map_or(raw, |m| m + w * (raw - m)));
+                self.last = Some((xc, t));
+            }
+            Some(_) => {}
+            None => self.last = Some((xc, t)),
+        }
+        self.mean.filter(|&m| m > 0.0 && m.is_finite())
     }
 }
 
@@ -102,5 +148,36 @@ mod tests {
         let (s, _) = c.at(0.3 + 1e-6, 0.05);
         assert!((s / 1e-6 + c.k).abs() < 1e-3 * c.k);
         assert_eq!(c.at(0.3 + 0.021, 0.05).0, 0.0);
+    }
+
+    #[test]
+    fn stagnation_pressure_is_bernoulli_from_the_apex() {
+        let c = ContactCone { xc: 0.3, yc: 0.05, k: 8500.0, r0: 0.02 };
+        let g = [0.0, -9.81];
+        // at the apex, at rest relative to the nose: the cavity's pressure
+        assert_eq!(c.stagnation_pressure(0.3, 0.05, 0.0, 0.0, g, 1000.0), 0.0);
+        // 1 cm below it at 0.2 m/s: ρ g 0.01 − ρ 0.02
+        let p = c.stagnation_pressure(0.3, 0.04, 0.2, 0.0, g, 1000.0);
+        assert!((p - (98.1 - 20.0)).abs() < 1e-9, "{p}");
+    }
+
+    #[test]
+    fn nose_speed_follows_a_steady_advance() {
+        let mut s = NoseSpeed::default();
+        assert_eq!(s.update(1.0, 0.0, 0.05), None);
+        let mut got = None;
+        for k in 1..=100 {
+            let t = k as f64 * 0.001;
+            got = s.update(1.0 - 0.35 * t, t, 0.05);
+            // a retried step at the same time changes nothing
+            assert_eq!(s.update(0.0, t, 0.05), got);
+        }
+        assert!((got.unwrap() - 0.35).abs() < 1e-9, "{got:?}");
+        // a contact that retreats has no speed of advance
+        for k in 101..=400 {
+            let t = k as f64 * 0.001;
+            got = s.update(0.965 + 0.5 * (t - 0.1), t, 0.05);
+        }
+        assert_eq!(got, None);
     }
 }

@@ -1,7 +1,7 @@
 //! predictor → PPE → corrector → move → shift, for fluid particles 0..n and wall ghosts
 //! regenerated every step. Every parallel loop writes only its own particle's result.
 
-use super::contact::ContactCone;
+use super::contact::{ContactCone, NoseSpeed, NOSE_SPEED_TIME, STAGNATION_REACH_DX};
 use super::ppe::{Direct, Ppe, SolveStats};
 use super::PpeSolver;
 use super::{FREE_SURFACE_DIV_R, SHIFT_MAX};
@@ -33,6 +33,9 @@ pub struct Fluid {
     /// empty unless `Params::keep_residual`.
     #[serde(default)]
     pub residual: Vec<f64>,
+    /// The contact's advance, for the stagnation condition at the nose.
+    #[serde(default)]
+    pub nose_speed: NoseSpeed,
 }
 
 /// Constants of a run.
@@ -55,7 +58,8 @@ pub struct Params {
     pub shift_normal_near_surface: bool,
     /// Corrected scheme: PPE source without the divergence the last projection could not act on.
     pub consistent_source: bool,
-    /// Corrected scheme: the nose's contact-corner cone handled exactly (`contact`).
+    /// Corrected scheme: the nose's contact corner handled exactly (`contact`): its cone taken
+    /// out of the sums, and the stagnation point imposed on the surface particles round it.
     pub contact_cone: bool,
     /// Corrected scheme: gradients at unknown particles taken about their neighbours' fit.
     pub gradient_about_fit: bool,
@@ -361,6 +365,22 @@ impl Stepper {
 
         // --- the contact corner's cone, handled exactly (`contact`) ------------------------------
         let cone = if split && prm.contact_cone { self.contact_cone(fl, geo, prm) } else { None };
+        // the contact is a stagnation point (`ContactCone::stagnation_pressure`); the top wall
+        // lies at y = d, so the nose's speed is averaged over NOSE_SPEED_TIME √(d/g) (kept with
+        // the fluid, committed with the step)
+        let mut nose_speed = fl.nose_speed;
+        if let Some(cn) = cone {
+            let tau = NOSE_SPEED_TIME * (cn.yc / g[0].hypot(g[1])).sqrt();
+            if let Some(speed) = nose_speed.update(cn.xc, time, tau) {
+                let reach = STAGNATION_REACH_DX * prm.dx;
+                let (fs, dval) = (&self.fs, &mut self.dval);
+                dval[..nf].par_iter_mut().enumerate().with_min_len(256).for_each(|(i, dv)| {
+                    if fs[i] != 0 && cn.within(fl.x[i], fl.y[i], reach) {
+                        *dv = cn.stagnation_pressure(fl.x[i], fl.y[i], fl.u[i] + speed, fl.v[i], g, rho) - p_h(fl.x[i], fl.y[i]);
+                    }
+                });
+            }
+        }
 
         // --- assemble ---------------------------------------------------------------------------
         grow(&mut self.unknown, nf);
@@ -682,6 +702,7 @@ impl Stepper {
             }
         }
         fl.last_dt = dt;
+        fl.nose_speed = nose_speed;
         let removed = (nf - m) as u64;
         self.last_nf = nf;
         for a in [&mut fl.x, &mut fl.y, &mut fl.u, &mut fl.v, &mut fl.p] {
