@@ -104,27 +104,36 @@ impl ContactCone {
     }
 }
 
-/// The contact's speed of advance toward the closed end (−dx_c/dt), a running mean over a time
-/// τ of its positions step by step.
+/// The contact's speed of advance toward the closed end (−dx_c/dt), averaged over a time τ.
+/// The apex moves in jumps of a particle spacing as the tip particle changes, so a single
+/// step's speed is noise: no speed is given until τ has passed since the first contact, and
+/// that first value is the mean advance over it; after that each step's speed enters a running
+/// mean with weight Δt/τ.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct NoseSpeed {
+    first: Option<(f64, f64)>,
     last: Option<(f64, f64)>,
     mean: Option<f64>,
 }
 
 impl NoseSpeed {
     /// Takes the contact at xc at time t; returns the mean speed once there is one and the
-    /// contact advances (a step retried at the same time leaves the mean as it was).
+    /// contact advances (a step retried at the same time leaves it as it was).
     pub fn update(&mut self, xc: f64, t: f64, tau: f64) -> Option<f64> {
-        match self.last {
-            Some((xp, tp)) if t > tp => {
-                let raw = (xp - xc) / (t - tp);
-                let w = ((t - tp) / tau).min(1.0);
-                self.mean = Some(self.mean.map_or(raw, |m| m + w * (raw - m)));
+        match (self.first, self.last) {
+            (Some((x0, t0)), Some((xp, tp))) if t > tp => {
+                self.mean = match self.mean {
+                    Some(m) => Some(m + ((t - tp) / tau).min(1.0) * ((xp - xc) / (t - tp) - m)),
+                    None if t - t0 >= tau => Some((x0 - xc) / (t - t0)),
+                    None => None,
+                };
                 self.last = Some((xc, t));
             }
-            Some(_) => {}
-            None => self.last = Some((xc, t)),
+            (Some(_), _) => {}
+            (None, _) => {
+                self.first = Some((xc, t));
+                self.last = Some((xc, t));
+            }
         }
         self.mean.filter(|&m| m > 0.0 && m.is_finite())
     }
@@ -165,18 +174,25 @@ mod tests {
     fn nose_speed_follows_a_steady_advance() {
         let mut s = NoseSpeed::default();
         assert_eq!(s.update(1.0, 0.0, 0.05), None);
+        // a jump of a particle spacing in the first step is not a speed
+        assert_eq!(s.update(0.99, 0.001, 0.05), None);
         let mut got = None;
-        for k in 1..=100 {
+        for k in 2..=300 {
             let t = k as f64 * 0.001;
-            got = s.update(1.0 - 0.35 * t, t, 0.05);
+            got = s.update(0.99 - 0.35 * (t - 0.001), t, 0.05);
             // a retried step at the same time changes nothing
             assert_eq!(s.update(0.0, t, 0.05), got);
+            if t < 0.05 {
+                assert_eq!(got, None, "no speed before τ has passed");
+            }
         }
-        assert!((got.unwrap() - 0.35).abs() < 1e-9, "{got:?}");
+        // the warm-up mean carries the first jump, the running mean forgets it
+        let v = got.unwrap();
+        assert!((v - 0.35).abs() < 0.05 * 0.35, "{v}");
         // a contact that retreats has no speed of advance
-        for k in 101..=400 {
+        for k in 301..=600 {
             let t = k as f64 * 0.001;
-            got = s.update(0.965 + 0.5 * (t - 0.1), t, 0.05);
+            got = s.update(0.8857 + 0.5 * (t - 0.3), t, 0.05);
         }
         assert_eq!(got, None);
     }
