@@ -9,6 +9,11 @@
 //! methods do in finite elements, the cone S = −k r χ(r/R), χ(q) = (1 − q)³(1 + 3q), is
 //! handled exactly and the discrete operators see only the smooth rest p̂ = p̃ − S:
 //! the PPE becomes L(p̂) = (ρ/Δt) D(v*) − D(∇S), the corrector G(p̂) + ∇S.
+//!
+//! The apex is also where Benjamin's nose is picked out of its family of steady cavity flows:
+//! it is the member whose contact is a stagnation point, and the particles do not pick it by
+//! themselves. The surface particles round the apex carry the stagnation's Bernoulli pressure
+//! (`ContactCone::stagnation_pressure`, with the nose's speed from `NoseSpeed`).
 
 /// Reach R of the cone, in tube heights d. Fr moves by less than 0.004 for R from 0.25 to
 /// 0.5 d at 20 particles across d (docs/validation.md).
