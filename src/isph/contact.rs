@@ -21,7 +21,7 @@ pub const CONE_REACH: f64 = 0.4;
 
 /// Reach of the stagnation condition round the contact, in particle spacings: the surface
 /// particles that close (a particle-scale condition, like the kernel's reach) carry the pressure
-/// of a stagnation point at the contact. From 2 to 4 dx, Fr moves by 0.0008 at 20 and 0.0003 at
+/// of a stagnation point at the contact. From 2 to 4 dx, Fr moves by 0.0014 at 20 and 0.0003 at
 /// 40 particles across d, within the runs' scatter (docs/validation.md).
 pub const STAGNATION_REACH_DX: f64 = 3.0;
 
