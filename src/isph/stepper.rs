@@ -297,18 +297,33 @@ impl Stepper {
             self.div[best] = 0.0;
         }
 
+        // --- the contact corner's cone, handled exactly (`contact`) ------------------------------
+        let cone = if split && prm.contact_cone { self.contact_cone(fl, geo, prm) } else { None };
+        // the contact is a stagnation point (`ContactCone::stagnation_pressure`); the top wall
+        // lies at y = d, so the nose's speed is averaged over NOSE_SPEED_TIME √(d/g) (kept with
+        // the fluid, committed with the step)
+        let mut nose_speed = fl.nose_speed;
+        let stagnation = cone.and_then(|cn| {
+            let tau = NOSE_SPEED_TIME * (cn.yc / g[0].hypot(g[1])).sqrt();
+            nose_speed.update(cn.xc, time, tau).map(|speed| (cn, speed))
+        });
+
         // Dirichlet values. The free surface lies half a row (dy/2) beyond the centres of the
         // surface particles along the outward normal n = −∇C/|∇C|: where the surface faces up,
         // the particle sits below it and carries p = ρ (−g·n)⁺ dy/2 (the hydrostatic pressure of
         // that half row; zero on vertical and downward-facing surfaces, e.g. a falling jet).
+        // Within STAGNATION_REACH_DX of the contact: the stagnation's Bernoulli pressure.
         // Paper scheme: p = 0, eq. (27).
         grow(&mut self.dval, nf);
         {
             let (fs, gcx, gcy) = (&self.fs, &self.gcx, &self.gcy);
             let half = 0.5 * prm.dy;
+            let reach = STAGNATION_REACH_DX * prm.dx;
             self.dval[..nf].par_iter_mut().enumerate().with_min_len(256).for_each(|(i, dv)| {
                 *dv = if fs[i] == 0 || !split {
                     0.0
+                } else if let Some((cn, speed)) = stagnation.filter(|(cn, _)| cn.within(fl.x[i], fl.y[i], reach)) {
+                    cn.stagnation_pressure(fl.x[i], fl.y[i], fl.u[i] + speed, fl.v[i], g, rho) - p_h(fl.x[i], fl.y[i])
                 } else {
                     let l = (gcx[i] * gcx[i] + gcy[i] * gcy[i]).sqrt();
                     let gn = if l > 0.0 { -(g[0] * gcx[i] + g[1] * gcy[i]) / l } else { 0.0 };
@@ -361,25 +376,6 @@ impl Stepper {
                     *d -= kept * res[i];
                 }
             });
-        }
-
-        // --- the contact corner's cone, handled exactly (`contact`) ------------------------------
-        let cone = if split && prm.contact_cone { self.contact_cone(fl, geo, prm) } else { None };
-        // the contact is a stagnation point (`ContactCone::stagnation_pressure`); the top wall
-        // lies at y = d, so the nose's speed is averaged over NOSE_SPEED_TIME √(d/g) (kept with
-        // the fluid, committed with the step)
-        let mut nose_speed = fl.nose_speed;
-        if let Some(cn) = cone {
-            let tau = NOSE_SPEED_TIME * (cn.yc / g[0].hypot(g[1])).sqrt();
-            if let Some(speed) = nose_speed.update(cn.xc, time, tau) {
-                let reach = STAGNATION_REACH_DX * prm.dx;
-                let (fs, dval) = (&self.fs, &mut self.dval);
-                dval[..nf].par_iter_mut().enumerate().with_min_len(256).for_each(|(i, dv)| {
-                    if fs[i] != 0 && cn.within(fl.x[i], fl.y[i], reach) {
-                        *dv = cn.stagnation_pressure(fl.x[i], fl.y[i], fl.u[i] + speed, fl.v[i], g, rho) - p_h(fl.x[i], fl.y[i]);
-                    }
-                });
-            }
         }
 
         // --- assemble ---------------------------------------------------------------------------
