@@ -38,7 +38,8 @@ fn pipe(ppd: u32, ld: f64, theta: f64) -> SceneConfig {
 /// NR=1 the shift's normal removed near the surface too, NOCONE=1 without the contact cone,
 /// SHIFTABS=1 the shift driven by the particle's own |u| (the defaults before the seventh session),
 /// TOL=<t> the PPE's relative residual (default 1e-6), RDC=<C_τ> the residual damping's Courant number
-/// (`Method::residual_damping_cfl`, default 0.2; 0 the scheme before).
+/// (`Method::residual_damping_cfl`, default 0.2; 0 the scheme before), SURFHYD=1 the surface
+/// particles' hydrostatic value instead of the one from the pressure gradient (the scheme before).
 fn study_switches(m: Method) -> Method {
     let contact_cone = m.contact_cone && std::env::var("NOCONE").is_err();
     let shift_speed = if std::env::var("SHIFTABS").is_ok() { pipe_isph::config::ShiftSpeed::Absolute } else { m.shift_speed };
@@ -60,6 +61,7 @@ fn study_switches(m: Method) -> Method {
         shift_normal_removal,
         contact_cone,
         shift_speed,
+        surface_pressure_from_gradient: m.surface_pressure_from_gradient && std::env::var("SURFHYD").is_err(),
         ..m
     }
 }

@@ -68,6 +68,14 @@ pub struct Method {
     /// spike's push on itself").
     #[serde(default = "default_true")]
     pub gradient_about_neighbour_fit: bool,
+    /// Corrected scheme: a free-surface particle, half a row inside the surface, carries the
+    /// pressure −(dy/2) ∂p/∂n that the last step's normal pressure gradient gives there (p = 0
+    /// on the surface), not the hydrostatic ρ (−g·n)⁺ dy/2 of gravity alone. The two agree at
+    /// rest; on the nose's curved face the centripetal acceleration is as large as g, and
+    /// gravity alone left the nose 0.3/N fast and its layer 5% thick at 20 across d. Default
+    /// on (docs/validation.md, "The surface pressure from its gradient").
+    #[serde(default = "default_true")]
+    pub surface_pressure_from_gradient: bool,
     /// The speed in the shift's D = A h U Δt.
     #[serde(default)]
     pub shift_speed: ShiftSpeed,
@@ -144,6 +152,7 @@ impl Default for Method {
             shift_normal_removal: ShiftNormalRemoval::Surface,
             contact_cone: true,
             gradient_about_neighbour_fit: true,
+            surface_pressure_from_gradient: true,
             shift_speed: ShiftSpeed::Relative,
             cfl: DEFAULT_CFL,
             residual_damping_cfl: default_residual_damping_cfl(),

@@ -69,8 +69,9 @@ pub struct Solver {
 }
 
 const MAGIC: &[u8; 8] = b"PISPHST\0";
-/// Bumped whenever `State` changes layout (6: `Method::gradient_about_neighbour_fit`).
-const VERSION: u32 = 8;
+/// Bumped whenever `State` changes layout (6: `Method::gradient_about_neighbour_fit`; 9:
+/// `Method::surface_pressure_from_gradient`).
+const VERSION: u32 = 9;
 
 impl Solver {
     /// Validate the configuration and lay down the initial particles.
@@ -179,6 +180,7 @@ impl Solver {
             consistent_source: self.st.method.consistent_source,
             contact_cone: self.st.method.contact_cone,
             gradient_about_fit: self.st.method.scheme == crate::config::Scheme::Corrected && self.st.method.gradient_about_neighbour_fit,
+            surface_pressure_from_gradient: self.st.method.surface_pressure_from_gradient,
             nose: self.st.observer.as_ref().map(|o| o.outputs().front_position),
             shift_relative_speed: self.st.method.shift_speed == crate::config::ShiftSpeed::Relative,
             shift_coefficient: self.st.method.shift_coefficient,

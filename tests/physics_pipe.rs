@@ -101,9 +101,11 @@ fn benjamin_fr(a: f64) -> f64 {
     (a * (1.0 - a) * (1.0 + a) / (2.0 - a)).sqrt()
 }
 
-/// Particles across d of the L/d = 20 runs of tests 4 and 5. The error falls about as the
-/// square of the spacing (docs/validation.md, "The nose at 20 across d, fifth round"); at 20 across d, the
-/// default scene's resolution, Fr is 4% low, at 28 it is within 2%.
+/// Particles across d of the L/d = 20 runs of tests 4 and 5. At 20 across d, the default
+/// scene's resolution, Fr and h/d are within 0.6% of ½ since the surface pressure is taken
+/// from its gradient, but the nose's face lies 0.49 rows from Benjamin's, on the shape test's
+/// half-row bound; at 28 no bound sits within its margin (docs/validation.md, "The surface
+/// pressure from its gradient").
 const PPD_LONG: u32 = 28;
 
 /// The L/d = 20 run of tests 4 and 5, made once (the first test to ask runs it, the other waits).

@@ -63,6 +63,9 @@ pub struct Params {
     pub contact_cone: bool,
     /// Corrected scheme: gradients at unknown particles taken about their neighbours' fit.
     pub gradient_about_fit: bool,
+    /// Corrected scheme: a free-surface particle's pressure from the last step's normal
+    /// pressure gradient carried to the surface half a row beyond it, not from gravity alone.
+    pub surface_pressure_from_gradient: bool,
     /// The observer's cavity nose x_f after the last step (pipe scenes): the contact corner is
     /// searched next to it only, so that a stray free-surface flag elsewhere on the top wall
     /// (a full tube behind a shut valve) is no corner.
@@ -145,6 +148,9 @@ pub struct Stepper {
     pt: Vec<f64>,
     gpx: Vec<f64>,
     gpy: Vec<f64>,
+    /// the last step's pressure gradient at the free-surface particles (0 at the others)
+    sgx: Vec<f64>,
+    sgy: Vec<f64>,
     /// contact cone: S (particles, then ghosts), ∇S (likewise), and per particle its PPE source
     /// term D(∇S) − L(S) and gradient correction ∇S − G(S)
     cs: Vec<f64>,
@@ -308,15 +314,38 @@ impl Stepper {
             nose_speed.update(cn.xc, time, tau).map(|speed| (cn, speed))
         });
 
+        // The last step's pressure gradient at the free-surface particles, on the current
+        // neighbourhoods (the pressures move with their particles), for their Dirichlet values.
+        let from_gradient = split && prm.surface_pressure_from_gradient && fl.last_dt > 0.0;
+        if from_gradient {
+            self.pt.clear();
+            self.pt.extend((0..nf).map(|i| fl.p[i] - p_h(fl.x[i], fl.y[i])));
+            copy_onto_ghosts(&self.gsrc, &mut self.pt);
+            grow(&mut self.sgx, nf);
+            grow(&mut self.sgy, nf);
+            let (cells, pt, minv, fs) = (&self.cells, &self.pt, &self.minv, &self.fs);
+            self.sgx[..nf].par_iter_mut().zip(self.sgy[..nf].par_iter_mut()).enumerate().with_min_len(256).for_each(|(i, (gx, gy))| {
+                [*gx, *gy] = if fs[i] == 0 {
+                    [0.0, 0.0]
+                } else {
+                    let gp = corrected_gradient(cells.of(i), vol, &minv[i], pt[i], |j| pt[j], false);
+                    [gp[0] + rho * g[0], gp[1] + rho * g[1]]
+                };
+            });
+        }
+
         // Dirichlet values. The free surface lies half a row (dy/2) beyond the centres of the
-        // surface particles along the outward normal n = −∇C/|∇C|: where the surface faces up,
-        // the particle sits below it and carries p = ρ (−g·n)⁺ dy/2 (the hydrostatic pressure of
-        // that half row; zero on vertical and downward-facing surfaces, e.g. a falling jet).
-        // Within STAGNATION_REACH_DX of the contact: the stagnation's Bernoulli pressure.
-        // Paper scheme: p = 0, eq. (27).
+        // surface particles along the outward normal n = −∇C/|∇C|, and p = 0 there, so a
+        // surface particle carries p = −(dy/2) ∂p/∂n: the last step's pressure gradient
+        // carried to the surface (`Method::surface_pressure_from_gradient`). At rest
+        // ∂p/∂n = ρ g·n and this is the hydrostatic pressure of that half row, the value
+        // without the switch, ρ (−g·n)⁺ dy/2; on the nose's curved face the centripetal
+        // acceleration adds as much again, which gravity alone missed by O(dx). Never below
+        // zero (a falling jet's faces carry 0). Within STAGNATION_REACH_DX of the contact: the
+        // stagnation's Bernoulli pressure. Paper scheme: p = 0, eq. (27).
         grow(&mut self.dval, nf);
         {
-            let (fs, gcx, gcy) = (&self.fs, &self.gcx, &self.gcy);
+            let (fs, gcx, gcy, sgx, sgy) = (&self.fs, &self.gcx, &self.gcy, &self.sgx, &self.sgy);
             let half = 0.5 * prm.dy;
             let reach = STAGNATION_REACH_DX * prm.dx;
             self.dval[..nf].par_iter_mut().enumerate().with_min_len(256).for_each(|(i, dv)| {
@@ -325,9 +354,11 @@ impl Stepper {
                 } else if let Some((cn, speed)) = stagnation.filter(|(cn, _)| cn.within(fl.x[i], fl.y[i], reach)) {
                     cn.stagnation_pressure(fl.x[i], fl.y[i], fl.u[i] + speed, fl.v[i], g, rho) - p_h(fl.x[i], fl.y[i])
                 } else {
+                    // −∂p/∂n along n = −∇C/|∇C|
                     let l = (gcx[i] * gcx[i] + gcy[i] * gcy[i]).sqrt();
-                    let gn = if l > 0.0 { -(g[0] * gcx[i] + g[1] * gcy[i]) / l } else { 0.0 };
-                    rho * (-gn).max(0.0) * half - p_h(fl.x[i], fl.y[i])
+                    let inward = |gx: f64, gy: f64| if l > 0.0 { (gx * gcx[i] + gy * gcy[i]) / l } else { 0.0 };
+                    let dp_in = if from_gradient { inward(sgx[i], sgy[i]) } else { rho * inward(g[0], g[1]) };
+                    dp_in.max(0.0) * half - p_h(fl.x[i], fl.y[i])
                 };
             });
         }
