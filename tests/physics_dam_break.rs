@@ -49,7 +49,7 @@ fn surge_fronts() -> Vec<(f64, f64, f64)> {
 }
 
 #[test]
-#[ignore = "fails, measured at 20 particles across a: the surge runs 10-19% ahead of Martin & Moyce (Z 2.52 vs 2.11 at T 1.83, 4.03 vs 3.67 at T 2.98) at the same speed dZ/dT (1.31 vs 1.32): a constant lag of about 0.3 in T, the experiment's gate removal, which an inviscid instantaneous release does not have"]
+#[ignore = "fails, measured at 20 particles across a: the surge runs 9-16% ahead of Martin & Moyce (Z 2.42 vs 2.11 at T 1.83, 4.02 vs 3.67 at T 2.98) at nearly the same speed dZ/dT (1.38 vs 1.32): a lag of about 0.3 in T, the experiment's gate removal, which an inviscid instantaneous release does not have"]
 fn surge_front_follows_martin_and_moyce() {
     let worst = surge_fronts().iter().map(|&(_, zs, z)| ((zs - z) / z).abs()).fold(0.0, f64::max);
     assert!(worst < 0.10, "surge front off Martin & Moyce by {:.1}%", 100.0 * worst);
