@@ -4,7 +4,7 @@
 //!     cargo run --release --example speed_accuracy [-- ppd=10,14,20 schemes=corrected,paper ratio=20 shift=2 cones=on,off name=speed_accuracy]
 //!
 //! Prints a Markdown table (for docs/validation.md) and writes out/<name>.csv and
-//! out/<name>.png (|Fr − ½| against wall time, one curve per scheme and shifting coefficient A,
+//! out/<name>.png (|Fr − ½|, and dashed |h/d − ½|, against wall time, one curve per scheme and shifting coefficient A,
 //! `Method::shift_coefficient`).
 
 #[path = "support/mod.rs"]
@@ -121,7 +121,8 @@ fn run(cfg: PipeConfig, method: Method) -> Row {
 fn chart(rows: &[Row], variants: &[(Scheme, f64, bool)], name: &str, ratio: f64) -> Result<(), Box<dyn std::error::Error>> {
     let ok: Vec<&Row> = rows.iter().filter(|r| r.summary.is_some_and(|s| s.froude_passage > 0.0)).collect();
     let err = |r: &Row| (r.summary.unwrap().froude_passage - 0.5).abs().max(1e-4);
-    let (t_max, e_max) = ok.iter().fold((1.0f64, 0.01f64), |(t, e), r| (t.max(r.wall), e.max(err(r))));
+    let depth_err = |r: &Row| (r.summary.unwrap().depth_ratio - 0.5).abs().max(1e-4);
+    let (t_max, e_max) = ok.iter().fold((1.0f64, 0.01f64), |(t, e), r| (t.max(r.wall), e.max(err(r)).max(depth_err(r))));
     let path = format!("out/{name}.png");
     let root = BitMapBackend::new(&path, (900, 600)).into_drawing_area();
     root.fill(&WHITE)?;
@@ -131,21 +132,26 @@ fn chart(rows: &[Row], variants: &[(Scheme, f64, bool)], name: &str, ratio: f64)
         .x_label_area_size(45)
         .y_label_area_size(70)
         .build_cartesian_2d((0.1f64..2.0 * t_max).log_scale(), (1e-4f64..2.0 * e_max).log_scale())?;
-    c.configure_mesh().x_desc("wall time to the closed end [s]").y_desc("|Fr − 1/2|").draw()?;
+    c.configure_mesh().x_desc("wall time to the closed end [s]").y_desc("|Fr − 1/2| (solid), |h/d − 1/2| (dashed)").draw()?;
     for (k, &(scheme, shift, cone)) in variants.iter().enumerate() {
         let colour = Palette99::pick(k).to_rgba();
         let pts: Vec<(f64, f64, u32)> =
             ok.iter().filter(|r| r.scheme == scheme && r.shift == shift && r.cone == cone).map(|r| (r.wall, err(r), r.ppd)).collect();
+        let failed = if pts.is_empty() { ": no nose at any resolution (diverged)" } else { "" };
         c.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), colour.stroke_width(2)))?
-            .label(format!("{scheme:?}, shifting A = {shift}, contact cone {}", closed_end_run::on_off(cone)))
+            .label(format!("{scheme:?}, shifting A = {shift}, contact cone {}{failed}", closed_end_run::on_off(cone)))
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+        let depth: Vec<(f64, f64)> =
+            ok.iter().filter(|r| r.scheme == scheme && r.shift == shift && r.cone == cone).map(|r| (r.wall, depth_err(r))).collect();
+        c.draw_series(DashedLineSeries::new(depth.iter().copied(), 6, 4, colour.stroke_width(1)))?;
+        c.draw_series(depth.iter().map(|&p| Cross::new(p, 4, colour.stroke_width(1))))?;
         c.draw_series(pts.iter().map(|p| {
             EmptyElement::at((p.0, p.1))
                 + Circle::new((0, 0), 4, colour.filled())
                 + Text::new(format!("{}/d", p.2), (6, -14), ("sans-serif", 14))
         }))?;
     }
-    c.configure_series_labels().background_style(WHITE).border_style(BLACK).draw()?;
+    c.configure_series_labels().position(SeriesLabelPosition::LowerLeft).background_style(WHITE).border_style(BLACK).draw()?;
     root.present()?;
     Ok(())
 }

@@ -340,8 +340,8 @@ impl Stepper {
         // carried to the surface (`Method::surface_pressure_from_gradient`). At rest
         // ∂p/∂n = ρ g·n and this is the hydrostatic pressure of that half row, the value
         // without the switch, ρ (−g·n)⁺ dy/2; on the nose's curved face the centripetal
-        // acceleration adds as much again, which gravity alone missed by O(dx). Never below
-        // zero (a falling jet's faces carry 0). Within STAGNATION_REACH_DX of the contact: the
+        // acceleration, of the order of g there, adds to it, and the hydrostatic value left the
+        // face's pressure off by O(ρ g dy). Never below zero (a falling jet's faces carry 0). Within STAGNATION_REACH_DX of the contact: the
         // stagnation's Bernoulli pressure. Paper scheme: p = 0, eq. (27).
         grow(&mut self.dval, nf);
         {
