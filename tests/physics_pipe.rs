@@ -142,9 +142,9 @@ fn momentum_balance() {
 
 /// Benjamin's nose for the head it is given: with the still liquid ahead at a head β d above
 /// the cavity's (top-wall pressure −ρc²/2 + β ρ g d), mass, momentum and Bernoulli give exactly
-/// Fr = ½ + β. What the head does not explain, Fr − ½ − β, is the nose's own discretisation
-/// error: it falls as 1/N, ≈ 0.3 / (particles across d), with the cone and without it
-/// (docs/validation.md, "The head of the liquid ahead"); the head β itself does not tend to 0.
+/// Fr = ½ + β. What the head does not explain, Fr − ½ − β, is the nose's own error: +0.0049 at
+/// 28 across d since the surface pressure is taken from its gradient (+0.0086 before), and it
+/// stays near +0.0045 up to 56 across d (docs/validation.md, "The limit is not ½").
 #[test]
 fn nose_runs_at_the_speed_its_head_allows() {
     let r = long_run();
