@@ -23,7 +23,7 @@ fn main() {
     let cfg = TankConfig { width: w, depth: h, particles_per_depth: rows, density: rho, gravity: g };
     let method = Method { surface_pressure_from_gradient: from_gradient, ..Default::default() };
     let mut s = Solver::new(SceneConfig::Tank(cfg), method).expect("tank");
-    println!("| t [s] | max |u| / √(gH) | max |p − ρg(H − y)| / ρgH |");
+    println!("| t [s] | largest speed / √(gH) | largest pressure error / ρgH |");
     println!("|---|---|---|");
     let mut t = 0.0;
     while t < until {

@@ -71,9 +71,10 @@ pub struct Method {
     /// Corrected scheme: a free-surface particle, half a row inside the surface, carries the
     /// pressure −(dy/2) ∂p/∂n that the last step's normal pressure gradient gives there (p = 0
     /// on the surface), not the hydrostatic ρ (−g·n)⁺ dy/2 of gravity alone. The two agree at
-    /// rest; on the nose's curved face the centripetal acceleration is as large as g, and
-    /// gravity alone left the nose 0.3/N fast and its layer 5% thick at 20 across d. Default
-    /// on (docs/validation.md, "The surface pressure from its gradient").
+    /// rest; on the nose's curved face the centripetal acceleration is of the order of g, and
+    /// the hydrostatic value left the layer under the cavity 5% thick at 20 across d and the
+    /// nose's unexplained rest R twice as large. Default on (docs/validation.md, "The surface
+    /// pressure from its gradient").
     #[serde(default = "default_true")]
     pub surface_pressure_from_gradient: bool,
     /// The speed in the shift's D = A h U Δt.
