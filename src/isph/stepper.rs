@@ -314,13 +314,18 @@ impl Stepper {
             nose_speed.update(cn.xc, time, tau).map(|speed| (cn, speed))
         });
 
-        // The last step's pressure gradient at the free-surface particles, on the current
-        // neighbourhoods (the pressures move with their particles), for their Dirichlet values.
+        // The last step's split pressure p̃ (ghosts included) on the current neighbourhoods (the
+        // pressures move with their particles): the surface values and the consistent source
+        // both take gradients of it.
         let from_gradient = split && prm.surface_pressure_from_gradient && fl.last_dt > 0.0;
-        if from_gradient {
+        let consistent = split && prm.consistent_source && fl.last_dt > 0.0;
+        if from_gradient || consistent {
             self.pt.clear();
             self.pt.extend((0..nf).map(|i| fl.p[i] - p_h(fl.x[i], fl.y[i])));
             copy_onto_ghosts(&self.gsrc, &mut self.pt);
+        }
+        // its gradient at the free-surface particles, for their Dirichlet values
+        if from_gradient {
             grow(&mut self.sgx, nf);
             grow(&mut self.sgy, nf);
             let (cells, pt, minv, fs) = (&self.cells, &self.pt, &self.minv, &self.fs);
@@ -341,8 +346,9 @@ impl Stepper {
         // ∂p/∂n = ρ g·n and this is the hydrostatic pressure of that half row, the value
         // without the switch, ρ (−g·n)⁺ dy/2; on the nose's curved face the centripetal
         // acceleration, of the order of g there, adds to it, and the hydrostatic value left the
-        // face's pressure off by O(ρ g dy). Never below zero (a falling jet's faces carry 0). Within STAGNATION_REACH_DX of the contact: the
-        // stagnation's Bernoulli pressure. Paper scheme: p = 0, eq. (27).
+        // face's pressure off by O(ρ g dy). Never below zero (a falling jet's faces carry 0).
+        // Within STAGNATION_REACH_DX of the contact: the stagnation's Bernoulli pressure.
+        // Paper scheme: p = 0, eq. (27).
         grow(&mut self.dval, nf);
         {
             let (fs, gcx, gcy, sgx, sgy) = (&self.fs, &self.gcx, &self.gcy, &self.sgx, &self.sgy);
@@ -371,10 +377,7 @@ impl Stepper {
         // does not remove it. Subtracting it, evaluated with the last pressure on the current
         // neighbourhoods, leaves the source the divergence created since, which the projection
         // can remove. Zero on a lattice at rest, so the exact equilibria stay exact.
-        if split && prm.consistent_source && fl.last_dt > 0.0 {
-            self.pt.clear();
-            self.pt.extend((0..nf).map(|i| fl.p[i] - p_h(fl.x[i], fl.y[i])));
-            copy_onto_ghosts(&self.gsrc, &mut self.pt);
+        if consistent {
             self.gpx.resize(nf, 0.0);
             self.gpy.resize(nf, 0.0);
             {
