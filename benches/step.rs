@@ -103,9 +103,21 @@ fn run(args: &[String]) {
     let mut dens_done = false;
     let (mut cav_sum, mut cav_steps, mut cav_any) = (0usize, 0usize, 0usize);
     let l = ld * d;
+    let mut intervals = 0u64;
     loop {
-        // ADV=1: land on the example's sampling instants (0.05 √(d/g)) as `examples/pipe.rs` does
-        let r = if std::env::var("ADV").is_ok() { s.advance_to(s.time() + 0.05 * tau).map(|_| 0.0) } else { s.step() };
+        // ADV=1: land on the example's sampling instants (0.05 √(d/g)) as an FMU host and `examples/inclined.rs` do
+        // SLIVERS=1 with it: instants alternately 0.049 and 0.001 √(d/g) apart (a sliver of a
+        // step every other interval, docs/validation.md, "Landing on a host's instants")
+        intervals += 1;
+        let sliver = std::env::var("SLIVERS").is_ok() && intervals.is_multiple_of(2);
+        let interval = if sliver {
+            0.001
+        } else if std::env::var("SLIVERS").is_ok() {
+            0.049
+        } else {
+            0.05
+        };
+        let r = if std::env::var("ADV").is_ok() { s.advance_to(s.time() + interval * tau).map(|_| 0.0) } else { s.step() };
         if let Err(e) = r {
             println!("ERROR {e}");
             break;
@@ -338,14 +350,18 @@ fn table(s0: &Solver, scene: &SceneConfig, steps_of: impl Fn(pipe_isph::solver::
                 s.set_ppe_solver(solver);
                 let steps = steps_of(solver);
                 let (mut tn, mut ta, mut ts, mut tu, mut it, mut it0, mut it1) = (0.0, 0.0, 0.0, 0.0, 0, 0, 0);
+                // LAND=1: every step cut to 0.999 of the stable one, as a host landing on its
+                // instants cuts them (the residual is then kept, `Solver::step_limited`)
+                let land = std::env::var("LAND").is_ok();
+                let step = |s: &mut Solver| if land { s.step_limited(0.999 * s.next_dt()).unwrap() } else { s.step().unwrap() };
                 // steps to grow the buffers of this solver (grow-only, amortised), not timed
                 for _ in 0..3 {
-                    s.step().unwrap();
+                    step(&mut s);
                 }
                 let a0 = ALLOCS.load(Relaxed);
                 let w = Instant::now();
                 for k in 0..steps {
-                    s.step().unwrap();
+                    step(&mut s);
                     let t = s.diagnostics().timings;
                     tn += t.neighbours;
                     ta += t.assembly;

@@ -71,7 +71,7 @@ pub struct Solver {
 const MAGIC: &[u8; 8] = b"PISPHST\0";
 /// Bumped whenever `State` changes layout (6: `Method::gradient_about_neighbour_fit`; 9:
 /// `Method::surface_pressure_from_gradient`; 10: `Method::surface_depth_from_spacing`).
-const VERSION: u32 = 10;
+const VERSION: u32 = 11;
 
 impl Solver {
     /// Validate the configuration and lay down the initial particles.
@@ -94,6 +94,7 @@ impl Solver {
             last_dt: 0.0,
             residual: Vec::new(),
             nose_speed: Default::default(),
+            surface_pressure: Vec::new(),
         };
         let geometry = scene::geometry(&scene, H_OVER_DX * lat.dx, lat.dx, lat.dy);
         let pool = build_pool(method.threads)?;
@@ -192,6 +193,7 @@ impl Solver {
             runaway_speed: 20.0 * (gmag * scene::speed_scale_length(scene)).sqrt(),
             keep_residual: false,
             residual_kept: 0.0,
+            step_share: 1.0,
         }
     }
 
@@ -226,13 +228,19 @@ impl Solver {
         if !(max_dt > 0.0) {
             return Err(Error::InvalidConfig(format!("max_dt must be positive, got {max_dt}")));
         }
-        let dt = self.next_dt().min(max_dt);
+        let stable = self.next_dt();
+        let dt = stable.min(max_dt);
         let mut prm = self.params();
+        prm.step_share = dt / stable;
         // `Method::residual_damping_cfl`: a step shorter than τ projects only the fraction Δt/τ
-        // of the divergence the last projection left (the residual is kept only where steps
-        // are systematically shorter than τ; a step cut to land on a time projects all of it)
+        // of the divergence the last projection left. The residual is kept where steps can be
+        // shorter than τ: all of them when cfl < C_τ, and those that land on a host's instants
+        // (a finite max_dt). Projected whole in a step cut short, it came back as a pressure
+        // ∝ 1/Δt that the next step's free-surface values took up (docs/validation.md,
+        // "Landing on a host's instants"). Plain steps (`step`, cfl ≥ C_τ) skip its cost.
         let m = &self.st.method;
-        if prm.scheme == crate::config::Scheme::Corrected && !m.consistent_source && m.residual_damping_cfl > m.cfl {
+        let may_be_short = m.residual_damping_cfl > m.cfl || (max_dt.is_finite() && m.residual_damping_cfl > 0.0);
+        if prm.scheme == crate::config::Scheme::Corrected && !m.consistent_source && may_be_short {
             prm.keep_residual = true;
             prm.residual_kept = 1.0 - (dt / self.step_at_courant(m.residual_damping_cfl)).min(1.0);
         }
@@ -271,7 +279,12 @@ impl Solver {
         }
     }
 
-    /// Step until `t_end`, landing on it exactly.
+    /// Step until `t_end`, landing on it exactly. The time left is shared evenly among the
+    /// steps it needs (none longer than the stable step), so that no step is a sliver: a step
+    /// much shorter than the one before answers that step's divergence with a pressure ∝ 1/Δt,
+    /// which the next step's free-surface values took up; sampled every 0.05 √(d/g), a tube at
+    /// 0.5° diverged and one at 80° took 20000 wall reflections (docs/validation.md, "Landing
+    /// on a host's instants"). Asked for less than a stable step, it takes what is asked.
     pub fn advance_to(&mut self, t_end: f64) -> Result<()> {
         if !t_end.is_finite() {
             return Err(Error::InvalidConfig(format!("target time must be finite, got {t_end}")));
@@ -282,7 +295,8 @@ impl Solver {
                 self.st.time = t_end;
                 break;
             }
-            self.step_limited(remaining)?;
+            let steps = (remaining / self.next_dt()).ceil().max(1.0);
+            self.step_limited(remaining / steps)?;
             if t_end - self.st.time < 1e-12 * t_end.abs().max(1.0) {
                 self.st.time = t_end;
             }

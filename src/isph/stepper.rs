@@ -42,6 +42,16 @@ pub struct Fluid {
     /// The contact's advance, for the stagnation condition at the nose.
     #[serde(default)]
     pub nose_speed: NoseSpeed,
+    /// The pressure the free-surface values take their gradient from
+    /// (`Method::surface_pressure_from_gradient`): `p` averaged over time, each step weighted by
+    /// its share of the stable step (`Params::step_share`). It is `p` while the steps are the
+    /// stable ones. A step cut short to land on a host's instant answers the divergence left
+    /// by the step before with a pressure ∝ 1/Δt, and taken whole into the next step's surface
+    /// values that pressure slowed the nose by 4% and splashed the surface; weighted by its
+    /// share, its impulse counts as that of a stable step (docs/validation.md, "Landing on a
+    /// host's instants"). Empty: `p`.
+    #[serde(default)]
+    pub surface_pressure: Vec<f64>,
 }
 
 /// Constants of a run.
@@ -91,6 +101,9 @@ pub struct Params {
     /// Fraction of the stored residual kept out of this step's PPE source, 1 − Δt/τ
     /// (`Method::residual_damping_cfl`); 0 projects all of it again.
     pub residual_kept: f64,
+    /// This step's length as a share of the stable step, in (0, 1]: the weight of its
+    /// pressure in `Fluid::surface_pressure`.
+    pub step_share: f64,
 }
 
 /// Wall-clock split of the last step [s].
@@ -155,6 +168,8 @@ pub struct Stepper {
     gcy: Vec<f64>,
     flag: Vec<u8>,
     pt: Vec<f64>,
+    /// the split `Fluid::surface_pressure` (ghosts included), for the free-surface values
+    pst: Vec<f64>,
     gpx: Vec<f64>,
     gpy: Vec<f64>,
     /// the last step's pressure gradient at the free-surface particles (0 at the others)
@@ -289,14 +304,20 @@ impl Stepper {
         });
 
         // The last step's split pressure p̃ (ghosts included) on the current neighbourhoods (the
-        // pressures move with their particles): the surface values and the consistent source
-        // both take gradients of it.
+        // pressures move with their particles): the consistent source takes gradients of it,
+        // the surface values of its time average `Fluid::surface_pressure`.
         let from_gradient = split && prm.surface_pressure_from_gradient && fl.last_dt > 0.0;
         let consistent = split && prm.consistent_source && fl.last_dt > 0.0;
-        if from_gradient || consistent {
+        if consistent {
             self.pt.clear();
             self.pt.extend((0..nf).map(|i| fl.p[i] - ph.at(fl.x[i], fl.y[i])));
             copy_onto_ghosts(&self.gsrc, &mut self.pt);
+        }
+        if from_gradient {
+            let ps = if fl.surface_pressure.len() == nf { &fl.surface_pressure } else { &fl.p };
+            self.pst.clear();
+            self.pst.extend((0..nf).map(|i| ps[i] - ph.at(fl.x[i], fl.y[i])));
+            copy_onto_ghosts(&self.gsrc, &mut self.pst);
         }
 
         // --- the free surface's pressures, the PPE's source corrections, assembly, solve -------
@@ -323,7 +344,7 @@ impl Stepper {
         accept(&self.nx[..nf], &self.ny[..nf], &self.nu[..nf], &self.nv[..nf]).map_err(diverged)?;
 
         // --- commit, removing particles that left the region ---------------------------------
-        let removed = self.commit(fl, geo, ph, keep_residual);
+        let removed = self.commit(fl, geo, ph, keep_residual, prm.step_share);
         fl.last_dt = dt;
         fl.nose_speed = nose_speed;
         let t4 = Instant::now();
@@ -345,18 +366,24 @@ impl Stepper {
 
     /// Writes the step's new state into the fluid, without the particles that left the
     /// region; returns how many left.
-    fn commit(&mut self, fl: &mut Fluid, geo: &Geometry, ph: Hydrostatic, keep_residual: bool) -> u64 {
+    fn commit(&mut self, fl: &mut Fluid, geo: &Geometry, ph: Hydrostatic, keep_residual: bool, share: f64) -> u64 {
         let nf = fl.x.len();
         let mut m = 0;
         fl.fs.resize(nf, 0);
         fl.residual.resize(if keep_residual { nf } else { 0 }, 0.0);
+        // a whole stable step (or no average yet) takes its own pressure, bit for bit
+        let averaged = share < 1.0 && fl.surface_pressure.len() == nf;
+        fl.surface_pressure.resize(nf, 0.0);
         for i in 0..nf {
             if geo.keeps(self.nx[i], self.ny[i]) {
                 fl.x[m] = self.nx[i];
                 fl.y[m] = self.ny[i];
                 fl.u[m] = self.nu[i];
                 fl.v[m] = self.nv[i];
-                fl.p[m] = self.ap[i] + ph.at(self.nx[i], self.ny[i]);
+                let p = self.ap[i] + ph.at(self.nx[i], self.ny[i]);
+                fl.p[m] = p;
+                let before = fl.surface_pressure[i];
+                fl.surface_pressure[m] = if averaged { before + share * (p - before) } else { p };
                 fl.fs[m] = self.fs[i];
                 if keep_residual {
                     fl.residual[m] = self.res[i];
@@ -370,6 +397,7 @@ impl Stepper {
         }
         fl.fs.truncate(m);
         fl.residual.truncate(m);
+        fl.surface_pressure.truncate(m);
         (nf - m) as u64
     }
 

@@ -70,9 +70,9 @@ impl Stepper {
 
     /// Dirichlet values. The free surface lies a depth δ beyond the centres of the surface
     /// particles along the outward normal n = −∇C/|∇C|, and p = 0 there, so a surface particle
-    /// carries p = −δ ∂p/∂n: with `from_gradient` the last step's pressure gradient carried to
-    /// the surface (`Method::surface_pressure_from_gradient`; `Stepper::pt` must hold the last
-    /// split pressure). At rest ∂p/∂n = ρ g·n and this is the hydrostatic pressure of the depth
+    /// carries p = −δ ∂p/∂n: with `from_gradient` the last pressure's gradient carried to the
+    /// surface (`Method::surface_pressure_from_gradient`; `Stepper::pst` must hold the split
+    /// `Fluid::surface_pressure`). At rest ∂p/∂n = ρ g·n and this is the hydrostatic pressure of the depth
     /// δ, the value without the switch, ρ (−g·n)⁺ δ; on the nose's curved face the centripetal
     /// acceleration, of the order of g there, adds to it, and the hydrostatic value left the
     /// face's pressure off by O(ρ g dy). δ is half a row, dy/2, or with the study option
@@ -94,7 +94,7 @@ impl Stepper {
         if from_gradient {
             grow(&mut self.sgx, nf);
             grow(&mut self.sgy, nf);
-            let (cells, pt, minv, fs) = (&self.cells, &self.pt, &self.minv, &self.fs);
+            let (cells, pt, minv, fs) = (&self.cells, &self.pst, &self.minv, &self.fs);
             self.sgx[..nf].par_iter_mut().zip(self.sgy[..nf].par_iter_mut()).enumerate().with_min_len(256).for_each(|(i, (gx, gy))| {
                 [*gx, *gy] = if fs[i] == 0 {
                     [0.0, 0.0]
