@@ -9,8 +9,8 @@ fn run_to_closed_end(theta: f64) {
     run(theta, 10, 5.0, false);
 }
 
-/// `sampled`: advance to instants 0.05 √(d/g) apart, as the examples and an FMU host do (the
-/// step before each instant is shortened to land on it), rather than step by step.
+/// `sampled`: advance to instants 0.05 √(d/g) apart, as the inclined example and an FMU host
+/// do (the steps of each interval shortened evenly to land on it), rather than step by step.
 fn run(theta: f64, ppd: u32, ratio: f64, sampled: bool) {
     let d = 0.05;
     let cfg = PipeConfig { length: ratio * d, height: d, inclination_deg: theta, particles_per_height: ppd, ..Default::default() };
@@ -65,10 +65,10 @@ fn inclined_90() {
     run_to_closed_end(90.0);
 }
 
-/// The default resolution, landing on a host's sampling instants: at 80° the surface depth
-/// taken from the spacing without a bound diverged here (a runaway at the top wall, step
-/// 4403), where the test above at 10 across d passed (docs/validation.md, "The surface
-/// particles' depth from their spacing").
+/// The default resolution, landing on a host's sampling instants: before the landing shared
+/// each interval evenly, the slivers it cut took this tube to 152 wall reflections, and with
+/// the surface depth from the spacing to a runaway at the top wall (step 4403), where the test
+/// above at 10 across d passed (docs/validation.md, "Landing on a host's instants").
 #[test]
 fn inclined_80_at_the_default_resolution_sampled() {
     run(80.0, 20, 10.0, true);
