@@ -114,3 +114,25 @@ def test_valve_closed_midway_stops_the_outflow(make):
     assert np.abs(q).max() <= 0.02 * benjamin_flow(width=WIDTH), f"outflow after closing: {q}"
     assert abs(v[-1] - v[0]) <= 0.01 * full, "liquid still leaves the tube"
     assert v[-1] < 0.95 * full, "the tube should have drained before the valve closed"
+
+
+def test_a_gentle_slope_stepped_by_the_master_reaches_the_closed_end(make):
+    """A master's communication steps must not change the flow. A tube at 0.5 degrees, 10 across
+    d, L = 5 d, stepped every 0.05 sqrt(d/g) (a few solver steps each): before the twentieth
+    session the steps cut to land on each point took it to a runaway at t = 0.146 s (fmi2Discard),
+    where the free-running solver reached the closed end. Benjamin's nose gets there at
+    2 (L/d) sqrt(d/g); at this coarse resolution within 15% (the free run: 10% late)."""
+    inst = make("slope")
+    inst.initialize(particles_per_height=10, tube_length=5 * D, tube_height=D, inclination=0.5, tube_width=WIDTH)
+    tau = math.sqrt(D / G)
+    t_benjamin = 2 * 5 * tau
+    arrival = None
+    while arrival is None and inst.time < 1.3 * t_benjamin:
+        out = inst.step_to(inst.time + 0.05 * tau, h=0.05 * tau)
+        assert all(math.isfinite(v) for v in out.values()), out
+        if 0.25 * 5 * D < out["front_position"] < 0.75 * 5 * D:  # past the opening's transient
+            assert out["froude_number"] <= 0.5273, f"Fr {out['froude_number']:.4f} at t = {inst.time:.3f} s"
+        if out["front_position"] <= 0.2 * D:
+            arrival = inst.time
+    assert arrival is not None, f"the nose is at {out['front_position']:.4f} m at t = {inst.time:.3f} s"
+    assert abs(arrival / t_benjamin - 1) <= 0.15, f"arrival {arrival:.3f} s, Benjamin {t_benjamin:.3f} s"
