@@ -30,6 +30,8 @@ fn pipe(ppd: u32, ld: f64, theta: f64) -> SceneConfig {
     // OUTLET=<length in d> overrides the outlet region
     let mut c = PipeConfig { length: ld * d, height: d, inclination_deg: theta, particles_per_height: ppd, ..Default::default() };
     c.outlet_region = std::env::var("OUTLET").ok().and_then(|v| v.parse().ok()).unwrap_or(c.outlet_region);
+    // VALVE=<opening in d> a gate in the outlet plane, open from the bottom up to it
+    c.valve_opening = std::env::var("VALVE").ok().and_then(|v| v.parse().ok()).unwrap_or(c.valve_opening);
     SceneConfig::Pipe(c)
 }
 
@@ -304,7 +306,7 @@ fn run(args: &[String]) {
     );
     println!("HEAD beta {head:+.5} rest {:+.5}", fr_pass - 0.5 - head);
     println!(
-        "END t {:.4} steps {} arrival {:?} (theory {:.4}) Fr_pass {:.4} Fr_mean {:.4} Frmax {:.4} h/d_mean {:.4} wallcorr {} wall {:.1}s",
+        "END t {:.4} steps {} arrival {:?} (theory {:.4}) Fr_pass {:.4} Fr_mean {:.4} Frmax {:.4} h/d_mean {:.4} wallcorr {} wall {:.1}s left {:.3}",
         o.time,
         o.steps,
         s.observer().unwrap().nose_arrival_time(),
@@ -314,7 +316,8 @@ fn run(args: &[String]) {
         fr_samples.iter().cloned().fold(0.0, f64::max),
         mean(&a_samples),
         s.diagnostics().wall_corrections,
-        wall.elapsed().as_secs_f64()
+        wall.elapsed().as_secs_f64(),
+        o.liquid_volume / (l * d)
     );
 }
 

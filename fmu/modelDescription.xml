@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="pipe_isph" guid="{91d7e262-414f-1e30-204d-751165344d4d}" description="ISPH simulation of the emptying of a closed 2D tube after its end is opened (Benjamin's cavity, Fr = 1/2)" version="0.1.0" generationTool="pipe_isph (src/ffi/fmi2/description.rs)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="pipe_isph" guid="{3de4272a-3cf1-1c9c-d23d-acb9e054117d}" description="ISPH simulation of the emptying of a closed 2D tube after its end is opened (Benjamin's cavity, Fr = 1/2)" version="0.1.0" generationTool="pipe_isph (src/ffi/fmi2/description.rs)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="pipe_isph" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -75,7 +75,7 @@
     <ScalarVariable name="threads" valueReference="11" description="Worker threads (0 = all cores); results do not depend on it" causality="parameter" variability="fixed">
       <Integer start="0" min="0" max="1024"/>
     </ScalarVariable>
-    <ScalarVariable name="valve_opening" valueReference="20" description="Gate in the outlet plane, open from the bottom wall up to valve_opening * tube_height (0 closed, 1 fully open)" causality="input" variability="continuous">
+    <ScalarVariable name="valve_opening" valueReference="20" description="Gate in the outlet plane, open from the bottom wall up to valve_opening * tube_height (0 closed, 1 fully open); an opening of about one particle row (tube_height / particles_per_height) may pass no liquid" causality="input" variability="continuous">
       <Real start="1.0" min="0.0" max="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="outflow_rate" valueReference="30" description="Volume flow rate through the outlet plane (core rate per unit width times tube_width)" causality="output" variability="continuous">

@@ -160,7 +160,7 @@ pub const VARIABLES: &[Variable] = &[
         min: Some(0.0),
         max: Some(1.0),
         positive: false,
-        description: "Gate in the outlet plane, open from the bottom wall up to valve_opening * tube_height (0 closed, 1 fully open)",
+        description: "Gate in the outlet plane, open from the bottom wall up to valve_opening * tube_height (0 closed, 1 fully open); an opening of about one particle row (tube_height / particles_per_height) may pass no liquid",
     },
     output("outflow_rate", vr::OUTFLOW_RATE, Some("m3/s"),
         "Volume flow rate through the outlet plane (core rate per unit width times tube_width)"),
