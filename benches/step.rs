@@ -41,7 +41,9 @@ fn pipe(ppd: u32, ld: f64, theta: f64) -> SceneConfig {
 /// SHIFTABS=1 the shift driven by the particle's own |u| (the defaults before the seventh session),
 /// TOL=<t> the PPE's relative residual (default 1e-6), RDC=<C_τ> the residual damping's Courant number
 /// (`Method::residual_damping_cfl`, default 0.2; 0 the scheme before), SURFHYD=1 the surface
-/// particles' hydrostatic value instead of the one from the pressure gradient (the scheme before).
+/// particles' hydrostatic value instead of the one from the pressure gradient (the scheme before),
+/// HALFROW=1 the surface particles' centres half a row inside the surface (the default until the
+/// twentieth session; SPACING=1 their depth from the spacing, now the default).
 fn study_switches(m: Method) -> Method {
     let contact_cone = m.contact_cone && std::env::var("NOCONE").is_err();
     let shift_speed = if std::env::var("SHIFTABS").is_ok() { pipe_isph::config::ShiftSpeed::Absolute } else { m.shift_speed };
@@ -64,7 +66,7 @@ fn study_switches(m: Method) -> Method {
         contact_cone,
         shift_speed,
         surface_pressure_from_gradient: m.surface_pressure_from_gradient && std::env::var("SURFHYD").is_err(),
-        surface_depth_from_spacing: m.surface_depth_from_spacing || std::env::var("SPACING").is_ok(),
+        surface_depth_from_spacing: (m.surface_depth_from_spacing || std::env::var("SPACING").is_ok()) && std::env::var("HALFROW").is_err(),
         ..m
     }
 }

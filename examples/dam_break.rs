@@ -28,7 +28,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         arg("ppw").unwrap_or_else(|| "10,20,40".into()).split(',').map(|s| s.parse().expect("ppw=<particles across a>,…")).collect();
     let tank: f64 = arg("tank").map_or(6.0, |s| s.parse().expect("tank=<length in a>"));
     let name = arg("name").unwrap_or_else(|| "dam_break".into());
-    let spacing = support::depth_from_spacing(&arg("depth").unwrap_or_else(|| "half-row".into()))?;
+    let spacing = match arg("depth") {
+        Some(v) => support::depth_from_spacing(&v)?,
+        None => Method::default().surface_depth_from_spacing,
+    };
     let (a, g): (f64, f64) = (0.1, 9.81);
     let scale = (2.0 * g / a).sqrt();
     // the far wall stops the surge: sample until the front is within 0.1 a of it

@@ -38,7 +38,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut ratio = 10.0;
     let mut cfl = Method::default().cfl;
     let mut name = String::from("head");
-    let mut spacing = false;
+    let mut spacing = Method::default().surface_depth_from_spacing;
     for arg in std::env::args().skip(1) {
         let (key, value) = arg.split_once('=').ok_or("expected key=value")?;
         match key {

@@ -3,9 +3,9 @@
 //!
 //!     cargo run --release --example inclined [-- angles=0,8,30,45,80,90 ppd=14 ratio=10 depth=half-row|spacing]
 //!
-//! `depth=spacing` puts the free-surface particles' centres V/(2s) inside the surface, s their
-//! spacing along it (a study option, `Method::surface_depth_from_spacing`), instead of half a
-//! row, dy/2.
+//! `depth=half-row` puts the free-surface particles' centres half a row, dy/2, inside the
+//! surface (the default until the twentieth session) instead of V/(2s), s their spacing along
+//! it (`Method::surface_depth_from_spacing`, the default).
 //!
 //! Prints a Markdown table (for docs/validation.md): the drift Froude number c/√(gd) from the
 //! nose's passage time from 0.8 L to 0.3 L, the depth-based one (eq. 40 re-derived, mean over the

@@ -34,7 +34,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut shifts = vec![pipe_isph::isph::SHIFT_A];
     let mut cones = vec![true];
     let mut name = String::from("speed_accuracy");
-    let mut spacing = false;
+    let mut spacing = Method::default().surface_depth_from_spacing;
     for arg in std::env::args().skip(1) {
         let (key, value) = arg.split_once('=').ok_or("expected key=value")?;
         match key {

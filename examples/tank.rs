@@ -6,9 +6,9 @@
 //!     cargo run --release --example tank [-- rows=16 until=10 surface=gradient|hydrostatic depth=half-row|spacing]
 //!
 //! `surface=hydrostatic` gives the free-surface particles ρ (−g·n)⁺ dy/2 (the scheme before the
-//! eighteenth session) instead of the value from their pressure gradient; `depth=spacing`
-//! puts their centres V/(2s) inside the surface, s their spacing along it (a study option,
-//! `Method::surface_depth_from_spacing`), instead of half a row, dy/2.
+//! eighteenth session) instead of the value from their pressure gradient; `depth=half-row`
+//! puts their centres half a row, dy/2, inside the surface (the default until the twentieth
+//! session) instead of V/(2s), s their spacing along it (`Method::surface_depth_from_spacing`).
 
 #[path = "support/mod.rs"]
 mod support;
@@ -24,8 +24,9 @@ fn main() {
         Some("hydrostatic") => false,
         Some(s) => panic!("surface={s}: gradient or hydrostatic"),
     };
-    let depth_from_spacing =
-        support::depth_from_spacing(&arg("depth").unwrap_or_else(|| "half-row".into())).unwrap_or_else(|e| panic!("{e}"));
+    let depth_from_spacing = arg("depth")
+        .map_or(Ok(Method::default().surface_depth_from_spacing), |v| support::depth_from_spacing(&v))
+        .unwrap_or_else(|e| panic!("{e}"));
     let (w, h, rho, g) = (0.2, 0.1, 1000.0, 9.81);
     let cfg = TankConfig { width: w, depth: h, particles_per_depth: rows, density: rho, gravity: g };
     let method =

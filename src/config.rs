@@ -77,16 +77,17 @@ pub struct Method {
     /// pressure from its gradient").
     #[serde(default = "default_true")]
     pub surface_pressure_from_gradient: bool,
-    /// Corrected scheme, a study option (off by default): the depth of a free-surface
+    /// Corrected scheme (default on since the twentieth session): the depth of a free-surface
     /// particle's centre below the surface is V/(2s), s its spacing from its surface
     /// neighbours along the surface, not half the lattice's row dy/2. A particle of volume V
     /// with its neighbours s apart fills V/s normal to the surface; the two agree on the
     /// lattice at rest. On the horizontal tube it makes the nose's rest R fall with N again
-    /// (+0.0012 at 56 across d against +0.0045) and the nose land on ½ from 40 to 56 across d,
-    /// and a tank at rest stays quieter. But an 80° tube at 20 across d, sampled as a host
-    /// does, diverges with it (a runaway at the top wall) and others splash, so it is not the
-    /// default (docs/validation.md, "The surface particles' depth from their spacing").
-    #[serde(default)]
+    /// (+0.0012 at 56 across d against +0.0045) and the nose converge on ½ (0.4998 and 0.4997
+    /// at 40 and 56 across d, where the half row runs 0.5008 and 0.5034); the tank at rest and
+    /// the dam break's energy come closer to exact. Its 80° divergence of the nineteenth
+    /// session was the landing's slivers (docs/validation.md, "The surface depth from the
+    /// spacing, the default").
+    #[serde(default = "default_true")]
     pub surface_depth_from_spacing: bool,
     /// The speed in the shift's D = A h U Δt.
     #[serde(default)]
@@ -165,7 +166,7 @@ impl Default for Method {
             contact_cone: true,
             gradient_about_neighbour_fit: true,
             surface_pressure_from_gradient: true,
-            surface_depth_from_spacing: false,
+            surface_depth_from_spacing: true,
             shift_speed: ShiftSpeed::Relative,
             cfl: DEFAULT_CFL,
             residual_damping_cfl: default_residual_damping_cfl(),

@@ -25,7 +25,7 @@ fn surge_fronts() -> Vec<(f64, f64, f64)> {
 }
 
 #[test]
-#[ignore = "fails: the surge runs 9-16% ahead of Martin & Moyce at 20 particles across a (Z 2.42 vs 2.11 at T 1.83), as it does at 40 and 80 (the curves agree within 2%), with the energy balance closed to 0.3%: the experiment's front lags the inviscid release by 0.21-0.34 in T from T 1.2 on, after agreeing at T 0.41 (docs/validation.md, \"The dam break\")"]
+#[ignore = "fails: the surge runs 9-17% ahead of Martin & Moyce at 20 particles across a (Z 2.43 vs 2.11 at T 1.83), as it does at 40 and 80 (the curves agree within 2%), with the energy balance closed to 0.3%: the experiment's front lags the inviscid release by 0.21-0.34 in T from T 1.2 on, after agreeing at T 0.41 (docs/validation.md, \"The dam break\")"]
 fn surge_front_follows_martin_and_moyce() {
     let worst = surge_fronts().iter().map(|&(_, zs, z)| ((zs - z) / z).abs()).fold(0.0, f64::max);
     assert!(worst < 0.10, "surge front off Martin & Moyce by {:.1}%", 100.0 * worst);

@@ -7,8 +7,8 @@ pub mod sampling;
 pub mod summary;
 
 /// The examples' `depth=half-row|spacing`: the free-surface particles' depth below the surface,
-/// half a row (the default) or V/(2s) from their spacing s along it (the study option
-/// `Method::surface_depth_from_spacing`).
+/// half a row (the default until the twentieth session) or V/(2s) from their spacing s along it
+/// (`Method::surface_depth_from_spacing`, the default).
 pub fn depth_from_spacing(value: &str) -> Result<bool, String> {
     match value {
         "half-row" => Ok(false),

@@ -75,9 +75,9 @@ impl Stepper {
     /// `Fluid::surface_pressure`). At rest ∂p/∂n = ρ g·n and this is the hydrostatic pressure of the depth
     /// δ, the value without the switch, ρ (−g·n)⁺ δ; on the nose's curved face the centripetal
     /// acceleration, of the order of g there, adds to it, and the hydrostatic value left the
-    /// face's pressure off by O(ρ g dy). δ is half a row, dy/2, or with the study option
-    /// `Method::surface_depth_from_spacing` V/(2s) from the particle's spacing s along the
-    /// surface (`surface_depth`). Never below zero (a falling jet's faces carry 0). Within
+    /// face's pressure off by O(ρ g dy). δ is V/(2s) from the particle's spacing s along the
+    /// surface (`surface_depth`, `Method::surface_depth_from_spacing`, the default), or half a
+    /// row, dy/2. Never below zero (a falling jet's faces carry 0). Within
     /// STAGNATION_REACH_DX of the contact: the stagnation's Bernoulli pressure. Paper scheme:
     /// p = 0, eq. (27).
     pub(super) fn surface_values(
@@ -133,9 +133,7 @@ impl Stepper {
 /// surface: a particle of volume V whose surface neighbours stand s apart along the surface
 /// fills V/s normal to it, so its centre lies V/(2s) inside. On a lattice at rest s = dx and
 /// this is dy/2. Moving normal to the surface leaves s, so it does not feed back on that motion.
-/// A study option: an 80° tube diverges with it (docs/validation.md, "The surface particles'
-/// depth from their spacing"). None without a surface neighbour on either side along the
-/// tangent.
+/// None without a surface neighbour on either side along the tangent.
 fn surface_depth(nbs: &[Nb], fs: &[u8], nf: usize, gcx: f64, gcy: f64, vol: f64) -> Option<f64> {
     let l = gcx.hypot(gcy);
     if l == 0.0 {
