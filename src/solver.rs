@@ -70,7 +70,8 @@ pub struct Solver {
 
 const MAGIC: &[u8; 8] = b"PISPHST\0";
 /// Bumped whenever `State` changes layout (6: `Method::gradient_about_neighbour_fit`; 9:
-/// `Method::surface_pressure_from_gradient`; 10: `Method::surface_depth_from_spacing`).
+/// `Method::surface_pressure_from_gradient`; 10: `Method::surface_depth_from_spacing`; 11:
+/// `Fluid::surface_pressure`).
 const VERSION: u32 = 11;
 
 impl Solver {

@@ -49,7 +49,7 @@ pub struct Fluid {
     /// by the step before with a pressure ∝ 1/Δt, and taken whole into the next step's surface
     /// values that pressure slowed the nose by 4% and splashed the surface; weighted by its
     /// share, its impulse counts as that of a stable step (docs/validation.md, "Landing on a
-    /// host's instants"). Empty: `p`.
+    /// host's instants"). Empty after a stable step: it is then `p`.
     #[serde(default)]
     pub surface_pressure: Vec<f64>,
 }
@@ -371,9 +371,11 @@ impl Stepper {
         let mut m = 0;
         fl.fs.resize(nf, 0);
         fl.residual.resize(if keep_residual { nf } else { 0 }, 0.0);
-        // a whole stable step (or no average yet) takes its own pressure, bit for bit
-        let averaged = share < 1.0 && fl.surface_pressure.len() == nf;
-        fl.surface_pressure.resize(nf, 0.0);
+        // A whole stable step (or the first) leaves no average: `surface_pressure` stays empty,
+        // which reads as `p`. A step cut short averages into the last one (or into `p`).
+        let averaged = share < 1.0 && fl.last_dt > 0.0;
+        let had_average = fl.surface_pressure.len() == nf;
+        fl.surface_pressure.resize(if averaged { nf } else { 0 }, 0.0);
         for i in 0..nf {
             if geo.keeps(self.nx[i], self.ny[i]) {
                 fl.x[m] = self.nx[i];
@@ -381,9 +383,12 @@ impl Stepper {
                 fl.u[m] = self.nu[i];
                 fl.v[m] = self.nv[i];
                 let p = self.ap[i] + ph.at(self.nx[i], self.ny[i]);
+                if averaged {
+                    // read before fl.p[m] (m ≤ i) is overwritten
+                    let before = if had_average { fl.surface_pressure[i] } else { fl.p[i] };
+                    fl.surface_pressure[m] = before + share * (p - before);
+                }
                 fl.p[m] = p;
-                let before = fl.surface_pressure[i];
-                fl.surface_pressure[m] = if averaged { before + share * (p - before) } else { p };
                 fl.fs[m] = self.fs[i];
                 if keep_residual {
                     fl.residual[m] = self.res[i];
