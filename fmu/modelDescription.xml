@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="pipe_isph" guid="{3de4272a-3cf1-1c9c-d23d-acb9e054117d}" description="ISPH simulation of the emptying of a closed 2D tube after its end is opened (Benjamin's cavity, Fr = 1/2)" version="0.1.0" generationTool="pipe_isph (src/ffi/fmi2/description.rs)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="pipe_isph" guid="{6166274c-ccaf-17e6-1d8d-d0401a76c487}" description="ISPH simulation of the emptying of a closed 2D tube after its end is opened (Benjamin's cavity, Fr = 1/2)" version="0.1.0" generationTool="pipe_isph (src/ffi/fmi2/description.rs)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="pipe_isph" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">

@@ -79,17 +79,8 @@ pub mod vr {
 pub const SCHEME_PAPER: i32 = 0;
 pub const SCHEME_CORRECTED: i32 = 1;
 
-const fn param(
-    name: &'static str,
-    vr: u32,
-    ty: Type,
-    unit: Option<&'static str>,
-    start: f64,
-    min: Option<f64>,
-    max: Option<f64>,
-    positive: bool,
-    description: &'static str,
-) -> Variable {
+/// A structural parameter: no range and any sign until `range`, `at_least` or `positive` say so.
+const fn param(name: &'static str, vr: u32, ty: Type, unit: Option<&'static str>, start: f64, description: &'static str) -> Variable {
     Variable {
         name,
         vr,
@@ -98,10 +89,26 @@ const fn param(
         variability: Variability::Fixed,
         unit,
         start: Some(start),
-        min,
-        max,
-        positive,
+        min: None,
+        max: None,
+        positive: false,
         description,
+    }
+}
+
+impl Variable {
+    /// FMI's (inclusive) min and max.
+    const fn range(self, min: f64, max: f64) -> Variable {
+        Variable { min: Some(min), max: Some(max), ..self }
+    }
+
+    const fn at_least(self, min: f64) -> Variable {
+        Variable { min: Some(min), ..self }
+    }
+
+    /// Strictly positive, checked apart from FMI's inclusive min.
+    const fn positive(self) -> Variable {
+        Variable { positive: true, ..self }
     }
 }
 
@@ -123,32 +130,32 @@ const fn output(name: &'static str, vr: u32, unit: Option<&'static str>, descrip
 
 /// The table, in the order of ModelVariables (index = position + 1).
 pub const VARIABLES: &[Variable] = &[
-    param("tube_length", vr::TUBE_LENGTH, Type::Real, Some("m"), 1.0, None, None, true,
-        "Tube length L from the closed end (x = 0) to the outlet plane (x = L); at least 2 tube_height"),
-    param("tube_height", vr::TUBE_HEIGHT, Type::Real, Some("m"), 0.05, None, None, true,
-        "Tube height d (the paper's d), bottom wall to top wall"),
-    param("tube_width", vr::TUBE_WIDTH, Type::Real, Some("m"), 1.0, None, None, true,
-        "Width across the 2D plane: turns the flow per unit width into m3/s and m3"),
-    param("inclination", vr::INCLINATION, Type::Real, Some("deg"), 0.0, Some(0.0), Some(90.0), false,
-        "Inclination from horizontal, open end lower (0 horizontal, 90 vertical)"),
-    param("particles_per_height", vr::PARTICLES_PER_HEIGHT, Type::Integer, None, 20.0, Some(4.0), None, false,
-        "Resolution: particles across tube_height"),
-    param("density", vr::DENSITY, Type::Real, Some("kg/m3"), 1000.0, None, None, true,
-        "Liquid density"),
-    param("gravity", vr::GRAVITY, Type::Real, Some("m/s2"), 9.81, None, None, true,
-        "Gravitational acceleration"),
-    param("scheme", vr::SCHEME, Type::Integer, None, SCHEME_CORRECTED as f64, Some(0.0), Some(1.0), false,
-        "ISPH scheme: 0 = the paper as published, 1 = corrected (default)"),
-    param("shifting", vr::SHIFTING, Type::Boolean, None, 1.0, None, None, false,
+    param("tube_length", vr::TUBE_LENGTH, Type::Real, Some("m"), 1.0,
+        "Tube length L from the closed end (x = 0) to the outlet plane (x = L); at least 2 tube_height").positive(),
+    param("tube_height", vr::TUBE_HEIGHT, Type::Real, Some("m"), 0.05,
+        "Tube height d (the paper's d), bottom wall to top wall").positive(),
+    param("tube_width", vr::TUBE_WIDTH, Type::Real, Some("m"), 1.0,
+        "Width across the 2D plane: turns the flow per unit width into m3/s and m3").positive(),
+    param("inclination", vr::INCLINATION, Type::Real, Some("deg"), 0.0,
+        "Inclination from horizontal, open end lower (0 horizontal, 90 vertical)").range(0.0, 90.0),
+    param("particles_per_height", vr::PARTICLES_PER_HEIGHT, Type::Integer, None, 20.0,
+        "Resolution: particles across tube_height").at_least(4.0),
+    param("density", vr::DENSITY, Type::Real, Some("kg/m3"), 1000.0,
+        "Liquid density").positive(),
+    param("gravity", vr::GRAVITY, Type::Real, Some("m/s2"), 9.81,
+        "Gravitational acceleration").positive(),
+    param("scheme", vr::SCHEME, Type::Integer, None, SCHEME_CORRECTED as f64,
+        "ISPH scheme: 0 = the paper as published, 1 = corrected (default)").range(0.0, 1.0),
+    param("shifting", vr::SHIFTING, Type::Boolean, None, 1.0,
         "Particle shifting stabiliser (Lind et al. 2012) on"),
-    param("cfl", vr::CFL, Type::Real, None, 0.2, Some(1e-4), Some(1.0), false,
-        "Courant number of the time step, dt = cfl dx / max|u| (plus a gravity limit)"),
-    param("solver_tolerance", vr::SOLVER_TOLERANCE, Type::Real, None, 1e-6, Some(1e-14), Some(1e-2), false,
-        "Relative residual the pressure Poisson solve must reach"),
-    param("contact_cone", vr::CONTACT_CONE, Type::Boolean, None, 1.0, None, None, false,
+    param("cfl", vr::CFL, Type::Real, None, 0.2,
+        "Courant number of the time step, dt = cfl dx / max|u| (plus a gravity limit)").range(1e-4, 1.0),
+    param("solver_tolerance", vr::SOLVER_TOLERANCE, Type::Real, None, 1e-6,
+        "Relative residual the pressure Poisson solve must reach").range(1e-14, 1e-2),
+    param("contact_cone", vr::CONTACT_CONE, Type::Boolean, None, 1.0,
         "Corrected scheme: the pressure cone of the corner where the cavity meets the top wall handled exactly (on: the nose within 2% of Benjamin at the default resolution)"),
-    param("threads", vr::THREADS, Type::Integer, None, 0.0, Some(0.0), Some(1024.0), false,
-        "Worker threads (0 = all cores); results do not depend on it"),
+    param("threads", vr::THREADS, Type::Integer, None, 0.0,
+        "Worker threads (0 = all cores); results do not depend on it").range(0.0, 1024.0),
     Variable {
         name: "valve_opening",
         vr: vr::VALVE_OPENING,
