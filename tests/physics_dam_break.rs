@@ -108,6 +108,19 @@ fn first_pressure_solve_matches_the_exact_column() {
     }
 }
 
+/// The column a = 0.1 m wide in a tank 4a long, at `ppw` particles across a: (a, g, solver).
+fn column_in_a_4a_tank(ppw: u32) -> (f64, f64, Solver) {
+    let (a, g) = (0.1, 9.81);
+    let cfg = DamBreakConfig { column_width: a, tank_length: 4.0 * a, particles_per_width: ppw, density: 1000.0, gravity: g };
+    (a, g, Solver::new(SceneConfig::DamBreak(cfg), Method::default()).unwrap())
+}
+
+/// (E_k, E_p) per unit density, the potential half the last step back (`observe::energies`).
+fn energies(s: &Solver, g: f64) -> (f64, f64) {
+    let p = s.particles();
+    observe::energies(p.y, p.u, p.v, s.particle_volume(), g, s.last_dt())
+}
+
 /// Inviscid and incompressible: until the surge meets the far wall, the kinetic energy is the
 /// potential energy the column has released, exactly. Checked over the window of the position
 /// test, T = 1.5 to 2.5, at 20 particles across a, within 2% of the energy released. Not
@@ -116,23 +129,45 @@ fn first_pressure_solve_matches_the_exact_column() {
 /// little energy released.
 #[test]
 fn kinetic_energy_is_the_potential_energy_released() {
-    let (a, rho, g) = (0.1, 1000.0, 9.81);
-    let cfg = DamBreakConfig { column_width: a, tank_length: 4.0 * a, particles_per_width: 20, density: rho, gravity: g };
-    let mut s = Solver::new(SceneConfig::DamBreak(cfg), Method::default()).unwrap();
-    // the potential half the last step back (`observe::energies`)
-    let energies = |s: &Solver| {
-        let p = s.particles();
-        observe::energies(p.y, p.u, p.v, s.particle_volume(), g, s.last_dt())
-    };
-    let ep0 = energies(&s).1;
+    let (a, g, mut s) = column_in_a_4a_tank(20);
+    let ep0 = energies(&s, g).1;
     let scale = (2.0 * g / a).sqrt();
     for t_nd in [1.5, 2.0, 2.5] {
         // one full step after the landing: the last step must be a whole one for the half-step
         s.advance_to(t_nd / scale).unwrap();
         s.step().unwrap();
-        let (ek, ep) = energies(&s);
+        let (ek, ep) = energies(&s, g);
         let released = ep0 - ep;
         println!("T {t_nd:.1}: E_k / ΔE_p = {:.4}", ek / released);
         assert!(released > 0.0 && ((ek - released) / released).abs() < 0.02, "T {t_nd}: E_k {ek} vs released {released}");
     }
+}
+
+/// After the surge has hit the far wall, run up it and broken, drops fly free. Nothing puts
+/// energy into an inviscid flow, so E_k + E_p stays at most the column's E_p at rest, here to
+/// the end of the sloshing, T = 17 (t = 12 √(a/g)), at 10 particles across a. A drop with no
+/// neighbour must fall: with the hydrostatic split gravity acts through the corrected gradient
+/// of ρ g·x, which a lone particle does not have (`op::Correction::unresolved`); before that
+/// was mended a drop flew on at its speed, and E_p rose above the start.
+#[test]
+fn splashed_drops_fall_and_the_energy_never_exceeds_the_start() {
+    let (a, g, mut s) = column_in_a_4a_tank(10);
+    let (n0, ep0) = (s.particles().x.len(), energies(&s, g).1);
+    let scale = (2.0 * g / a).sqrt();
+    let mut worst = f64::MIN;
+    for k in 1..=34 {
+        let t_nd = 0.5 * k as f64;
+        s.advance_to(t_nd / scale).unwrap();
+        s.step().unwrap();
+        let (ek, ep) = energies(&s, g);
+        let excess = (ek + ep - ep0) / ep0;
+        worst = worst.max(excess);
+        if k % 4 == 0 {
+            println!("T {t_nd:.1}: (E_k + E_p − E_p0) / E_p0 = {excess:+.4}");
+        }
+    }
+    // the jets up the walls top them (5.9 a against walls 4 a high): a drop that falls behind a
+    // wall has left the tank, and takes its energy with it
+    println!("largest (E_k + E_p − E_p0) / E_p0: {worst:+.4}; {} of {n0} particles left over the walls", n0 - s.particles().x.len());
+    assert!(worst < 0.01, "the energy rose {:.1}% above the column's at rest", 100.0 * worst);
 }

@@ -54,6 +54,20 @@ pub struct Fluid {
     pub surface_pressure: Vec<f64>,
 }
 
+impl Fluid {
+    /// The pressure a host is shown (the observer's closed-end pressure, the particles'): after
+    /// a step cut short, `surface_pressure`. That step's own p answers, in a fraction of the
+    /// time, a divergence left by the steps before, so it grows as 1/Δt (10⁷ ρ g d after
+    /// steps of 10⁻¹¹ s) while its impulse p Δt, which moves the liquid, stays finite.
+    pub fn reported_pressure(&self) -> &[f64] {
+        if self.surface_pressure.len() == self.p.len() {
+            &self.surface_pressure
+        } else {
+            &self.p
+        }
+    }
+}
+
 /// Constants of a run.
 #[derive(Clone, Copy, Debug)]
 pub struct Params {
@@ -154,6 +168,9 @@ pub struct Stepper {
     divr: Vec<f64>,
     fs: Vec<u8>,
     minv: Vec<[f64; 4]>,
+    /// the part of g the corrected gradient of the hydrostatic ρ g·x misses
+    /// (`op::Correction::unresolved` g; 0 in a full neighbourhood and with the paper's scheme)
+    gmiss: Vec<[f64; 2]>,
     div: Vec<f64>,
     unknown: Vec<u32>,
     row_of: Vec<u32>,

@@ -207,9 +207,18 @@ impl Geometry {
         }
     }
 
-    /// Is (x, y) inside the region kept in the simulation?
+    /// Is (x, y) inside the region kept in the simulation? Not behind a wall either: the steps
+    /// are reflected off the walls they cross, so a particle there came round a wall's end
+    /// (under the outlet's lip, over a tank's side) and has left the scene.
     #[inline]
     pub fn keeps(&self, x: f64, y: f64) -> bool {
-        x >= self.keep[0] && x <= self.keep[1] && y >= self.keep[2] && y <= self.keep[3]
+        x >= self.keep[0]
+            && x <= self.keep[1]
+            && y >= self.keep[2]
+            && y <= self.keep[3]
+            && !self.walls.iter().any(|w| {
+                let (d, t) = w.local(x, y);
+                d < 0.0 && t >= w.lo && t <= w.hi
+            })
     }
 }

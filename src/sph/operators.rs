@@ -11,16 +11,28 @@ pub fn div_r(nbs: &[Nb], vol: f64) -> f64 {
     -vol * nbs.iter().map(|n| n.f * (n.rx * n.rx + n.ry * n.ry)).sum::<f64>()
 }
 
-/// Chen's correction matrix Γᵢ = Σⱼ V ∇ᵢWᵢⱼ ⊗ (xⱼ − xᵢ), eq. (29) (symmetric here), returned
-/// inverted as [a, b, c, d] (row-major) together with its smallest eigenvalue λ_min (Marrone
-/// et al. 2010 read the free surface off it). The inverse is taken with the eigenvalues of Γ
-/// raised to at least `MIN_EIGEN`: a particle whose neighbourhood is thin in one direction (a
-/// filament, a corner) would otherwise have its gradient and divergence in that direction
-/// amplified by 1/λ_min without bound (a safety bound: 0.1, 0.2 and 0.5 made no measurable
-/// difference to the runs of docs/validation.md). Γ = I in a full
-/// neighbourhood; where Γ has no positive eigenvalue the identity is returned.
+/// Chen's correction matrix Γᵢ = Σⱼ V ∇ᵢWᵢⱼ ⊗ (xⱼ − xᵢ), eq. (29) (symmetric here), inverted,
+/// with what the inverse leaves out (`correction`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Correction {
+    /// Γ⁻¹ as [a, b, c, d] (row-major), taken with the eigenvalues of Γ raised to at least
+    /// `MIN_EIGEN`: a particle whose neighbourhood is thin in one direction (a filament, a
+    /// corner) would otherwise have its gradient and divergence in that direction amplified by
+    /// 1/λ_min without bound (a safety bound: 0.1, 0.2 and 0.5 made no measurable difference to
+    /// the runs of docs/validation.md). Γ = I in a full neighbourhood; where Γ has no positive
+    /// eigenvalue (no neighbour) the identity.
+    pub inverse: [f64; 4],
+    /// The smallest eigenvalue λ_min of Γ (Marrone et al. 2010 read the free surface off it).
+    pub min_eigen: f64,
+    /// I − Γ⁻¹Γ: the part of a linear field's gradient that the corrected gradient misses.
+    /// Exactly 0 unless an eigenvalue was raised (then (1 − λ/MIN_EIGEN) along its
+    /// eigenvector); I for a particle with no neighbour, whose corrected gradient is 0.
+    pub unresolved: [f64; 4],
+}
+
+/// Γᵢ of particle i inverted (`Correction`).
 #[inline]
-pub fn correction_inverse(nbs: &[Nb], vol: f64) -> ([f64; 4], f64) {
+pub fn correction(nbs: &[Nb], vol: f64) -> Correction {
     let (mut xx, mut xy, mut yy) = (0.0, 0.0, 0.0);
     for n in nbs {
         xx -= n.f * n.rx * n.rx;
@@ -32,7 +44,8 @@ pub fn correction_inverse(nbs: &[Nb], vol: f64) -> ([f64; 4], f64) {
     let r = (0.25 * (xx - yy) * (xx - yy) + xy * xy).sqrt();
     let (l1, l2) = (half_tr + r, half_tr - r);
     if !(l1 > 0.0) {
-        return ([1.0, 0.0, 0.0, 1.0], 0.0);
+        let id = [1.0, 0.0, 0.0, 1.0];
+        return Correction { inverse: id, min_eigen: 0.0, unresolved: id };
     }
     let m = MIN_EIGEN;
     let (c1, c2) = (l1.max(m), l2.max(m));
@@ -46,10 +59,23 @@ pub fn correction_inverse(nbs: &[Nb], vol: f64) -> ([f64; 4], f64) {
         ex = 1.0;
         ey = 0.0;
     }
-    // Γ⁻¹ = e e ᵀ/c1 + f fᵀ/c2, f ⟂ e
+    // Γ⁻¹ = e eᵀ/c1 + f fᵀ/c2, f ⟂ e; I − Γ⁻¹Γ = (1 − l1/c1) e eᵀ + (1 − l2/c2) f fᵀ
     let (a, b) = (1.0 / c1, 1.0 / c2);
-    let inv = [a * ex * ex + b * ey * ey, (a - b) * ex * ey, (a - b) * ex * ey, a * ey * ey + b * ex * ex];
-    (inv, l2.max(0.0))
+    let inverse = [a * ex * ex + b * ey * ey, (a - b) * ex * ey, (a - b) * ex * ey, a * ey * ey + b * ex * ex];
+    let (ua, ub) = (1.0 - l1 / c1, 1.0 - l2.max(0.0) / c2);
+    let unresolved = if ua == 0.0 && ub == 0.0 {
+        [0.0; 4]
+    } else {
+        [ua * ex * ex + ub * ey * ey, (ua - ub) * ex * ey, (ua - ub) * ex * ey, ua * ey * ey + ub * ex * ex]
+    };
+    Correction { inverse, min_eigen: l2.max(0.0), unresolved }
+}
+
+/// Γᵢ⁻¹ and λ_min of `correction`.
+#[inline]
+pub fn correction_inverse(nbs: &[Nb], vol: f64) -> ([f64; 4], f64) {
+    let c = correction(nbs, vol);
+    (c.inverse, c.min_eigen)
 }
 
 /// Marrone et al. (2010) scan region of particle i: with n = −∇C/|∇C| the outward normal
@@ -212,4 +238,50 @@ pub fn brookshaw_coefficient(n: &Nb, vol: f64) -> f64 {
 #[inline]
 pub fn laplacian(nbs: &[Nb], vol: f64, fi: f64, f: impl Fn(usize) -> f64) -> f64 {
     nbs.iter().map(|n| brookshaw_coefficient(n, vol) * (f(n.j as usize) - fi)).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sph::kernel::Wendland;
+
+    /// Neighbour records of particle i at the origin for neighbours at `at` (rᵢⱼ = xᵢ − xⱼ).
+    fn around(k: &Wendland, at: &[(f64, f64)]) -> Vec<Nb> {
+        at.iter()
+            .enumerate()
+            .map(|(j, &(x, y))| {
+                let r = x.hypot(y);
+                Nb { j: j as u32, f: k.f(r), rx: -x, ry: -y, w: k.w(r) }
+            })
+            .collect()
+    }
+
+    /// The Γ⁻¹-corrected gradient of a linear field plus what `unresolved` says it misses is the
+    /// field's gradient, in a full neighbourhood (nothing missed), a filament (one direction
+    /// missed in part) and for a lone particle (all of it missed).
+    #[test]
+    fn the_corrected_gradient_and_its_unresolved_part_add_up_to_the_gradient() {
+        let (dx, vol) = (1.0, 3f64.sqrt() / 2.0);
+        let k = Wendland::new(1.5 * dx);
+        let hex: Vec<(f64, f64)> = (-4..=4)
+            .flat_map(|r| (-4..=4).map(move |c| ((c as f64 + 0.5 * (r & 1) as f64) * dx, r as f64 * vol)))
+            .filter(|&(x, y)| (x != 0.0 || y != 0.0) && x.hypot(y) < 2.0 * k.h)
+            .collect();
+        let row: Vec<(f64, f64)> = (-3..=3).filter(|&c| c != 0).map(|c| (c as f64 * dx, 0.0)).collect();
+        let grad = [2.0, -3.0];
+        let f = |x: f64, y: f64| grad[0] * x + grad[1] * y;
+        for (name, at) in [("full", hex), ("filament", row), ("lone", vec![])] {
+            let nbs = around(&k, &at);
+            let c = correction(&nbs, vol);
+            let g = apply(&c.inverse, gradient_sum(&nbs, vol, 0.0, |j| f(at[j].0, at[j].1)));
+            let miss = apply(&c.unresolved, grad);
+            let err = (g[0] + miss[0] - grad[0]).hypot(g[1] + miss[1] - grad[1]);
+            assert!(err < 1e-12, "{name}: corrected {g:?} + unresolved {miss:?} is not {grad:?}");
+            match name {
+                "full" => assert_eq!(c.unresolved, [0.0; 4], "a full neighbourhood resolves everything"),
+                "filament" => assert!(miss[1].abs() > 1.0 && miss[0].abs() < 1e-12, "across a filament: {miss:?}"),
+                _ => assert_eq!(miss, grad, "a lone particle resolves nothing"),
+            }
+        }
+    }
 }

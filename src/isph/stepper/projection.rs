@@ -176,7 +176,7 @@ impl Stepper {
         for v in [&mut self.nx, &mut self.ny, &mut self.nu, &mut self.nv] {
             grow(v, nf);
         }
-        let (cells, ap, au, av, minv, fs) = (&self.cells, &self.ap, &self.au, &self.av, &self.minv, &self.fs);
+        let (cells, ap, au, av, minv, fs, gmiss) = (&self.cells, &self.ap, &self.au, &self.av, &self.minv, &self.fs, &self.gmiss);
         let cg = with_cone.then(|| (&self.cgx[..], &self.cgy[..]));
         let fit = prm.gradient_about_fit;
         let c = dt / prm.density;
@@ -195,6 +195,10 @@ impl Stepper {
                 }
                 *u = au[i] - c * gp[0];
                 *v = av[i] - c * gp[1];
+                if gmiss[i] != [0.0; 2] {
+                    *u += gmiss[i][0] * dt;
+                    *v += gmiss[i][1] * dt;
+                }
                 *x = fl.x[i] + *u * dt;
                 *y = fl.y[i] + *v * dt;
             });

@@ -20,6 +20,7 @@ impl Stepper {
         grow(&mut self.divr, nf);
         grow(&mut self.fs, nf);
         grow(&mut self.minv, nf);
+        grow(&mut self.gmiss, nf);
         grow(&mut self.gcx, nf);
         grow(&mut self.gcy, nf);
         grow(&mut self.div, nf);
@@ -31,13 +32,18 @@ impl Stepper {
                 .zip(self.fs[..nf].par_iter_mut())
                 .zip(self.minv[..nf].par_iter_mut().zip(self.div[..nf].par_iter_mut()))
                 .zip(self.gcx[..nf].par_iter_mut().zip(self.gcy[..nf].par_iter_mut()))
+                .zip(self.gmiss[..nf].par_iter_mut())
                 .enumerate()
                 .with_min_len(256)
-                .for_each(|(i, (((dr, f), (m, d)), (gx, gy)))| {
+                .for_each(|(i, ((((dr, f), (m, d)), (gx, gy)), gm))| {
                     let nbs = cells.of(i);
                     *dr = op::div_r(nbs, vol);
-                    let (inv, _lmin) = op::correction_inverse(nbs, vol);
-                    *m = inv;
+                    let c = op::correction(nbs, vol);
+                    *m = c.inverse;
+                    // Corrected: gravity acts through the corrected gradient of p̃ = p − ρ g·x,
+                    // which resolves ρ g only as far as Γ⁻¹Γ = I; the rest acts directly (all
+                    // of g on a lone drop, which would otherwise float)
+                    *gm = if corrected { op::apply(&c.unresolved, g) } else { [0.0; 2] };
                     let (mut sx, mut sy) = (0.0, 0.0);
                     for nb in nbs {
                         sx += nb.f * nb.rx;
