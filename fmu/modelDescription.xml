@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="pipe_isph" guid="{6166274c-ccaf-17e6-1d8d-d0401a76c487}" description="ISPH simulation of the emptying of a closed 2D tube after its end is opened (Benjamin's cavity, Fr = 1/2)" version="0.1.0" generationTool="pipe_isph (src/ffi/fmi2/description.rs)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="pipe_isph" guid="{6ca8b1a8-2406-1284-812c-91ad326cfcd1}" description="ISPH simulation of the emptying of a closed 2D tube after its end is opened (Benjamin's cavity, Fr = 1/2)" version="0.1.0" generationTool="pipe_isph (src/ffi/fmi2/description.rs)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="pipe_isph" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="m">
@@ -67,7 +67,7 @@
       <Real start="0.2" min="0.0001" max="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="solver_tolerance" valueReference="10" description="Relative residual the pressure Poisson solve must reach" causality="parameter" variability="fixed">
-      <Real start="1e-6" min="1e-14" max="0.01"/>
+      <Real start="1e-6" min="1e-12" max="0.01"/>
     </ScalarVariable>
     <ScalarVariable name="contact_cone" valueReference="12" description="Corrected scheme: the pressure cone of the corner where the cavity meets the top wall handled exactly (on: the nose within 2% of Benjamin at the default resolution)" causality="parameter" variability="fixed">
       <Boolean start="true"/>

@@ -249,9 +249,14 @@ pub enum SceneConfig {
 /// including the sparse matrix); beyond it the configuration is refused, not attempted.
 pub const MAX_PARTICLES: f64 = 2.0e6;
 
+/// A positive magnitude in SI units, within [1e-9, 1e9]: far beyond that the pressure scale
+/// ρ g d over- or underflows and the solve fails with a NaN that names nothing.
 fn positive(name: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
+    const SPAN: (f64, f64) = (1e-9, 1e9);
+    if v.is_finite() && v >= SPAN.0 && v <= SPAN.1 {
         Ok(())
+    } else if v.is_finite() && v > 0.0 {
+        Err(Error::InvalidConfig(format!("{name} must lie in [{:e}, {:e}] (SI units), got {v:e}", SPAN.0, SPAN.1)))
     } else {
         Err(Error::InvalidConfig(format!("{name} must be a positive finite number, got {v}")))
     }
@@ -290,7 +295,7 @@ impl Method {
         within("residual_damping_cfl", self.residual_damping_cfl, 0.0, 1.0)?;
         within("shift_coefficient", self.shift_coefficient, 0.0, 10.0)?;
         within("shift_coefficient_tension_near_surface", self.shift_coefficient_tension_near_surface, 0.0, 10.0)?;
-        within("solver_tolerance", self.solver_tolerance, 1e-14, 1e-2)?;
+        within("solver_tolerance", self.solver_tolerance, 1e-12, 1e-2)?;
         if self.threads > 1024 {
             return Err(Error::InvalidConfig(format!("threads must be at most 1024, got {}", self.threads)));
         }
@@ -342,6 +347,13 @@ impl SceneConfig {
                 positive("density", c.density)?;
                 positive("gravity", c.gravity)?;
                 count("particles_per_depth", c.particles_per_depth, 4)?;
+                let two_spacings = 2.0 * c.depth / c.particles_per_depth as f64;
+                if c.width < two_spacings {
+                    return Err(Error::InvalidConfig(format!(
+                        "width ({} m) must hold at least two particles across ({two_spacings} m at this resolution)",
+                        c.width
+                    )));
+                }
             }
             SceneConfig::DamBreak(c) => {
                 positive("column_width", c.column_width)?;
@@ -380,6 +392,9 @@ mod tests {
             PipeConfig { valve_opening: 1.5, ..Default::default() },
             PipeConfig { outlet_region: 0.0, ..Default::default() },
             PipeConfig { outlet_region: f64::NAN, ..Default::default() },
+            PipeConfig { gravity: 1e300, ..Default::default() },
+            PipeConfig { height: 1e-300, length: 1e-299, ..Default::default() },
+            PipeConfig { density: 1e-12, ..Default::default() },
         ];
         for c in bad {
             match SceneConfig::Pipe(c.clone()).validate() {
@@ -387,5 +402,10 @@ mod tests {
                 other => panic!("{c:?} gave {other:?}"),
             }
         }
+        // a tank narrower than two particles across
+        let narrow = TankConfig { width: 1e-3, depth: 0.1, particles_per_depth: 10, density: 1000.0, gravity: 9.81 };
+        assert!(matches!(SceneConfig::Tank(narrow).validate(), Err(Error::InvalidConfig(m)) if m.contains("two particles")));
+        // a tolerance below the solve's round-off floor (7.9e-15 at 20 across d)
+        assert!(Method { solver_tolerance: 1e-13, ..Default::default() }.validate().is_err());
     }
 }

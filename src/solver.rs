@@ -69,10 +69,16 @@ pub struct Solver {
 }
 
 const MAGIC: &[u8; 8] = b"PISPHST\0";
-/// Bumped whenever `State` changes layout (6: `Method::gradient_about_neighbour_fit`; 9:
+/// Bumped whenever the state's layout changes (6: `Method::gradient_about_neighbour_fit`; 9:
 /// `Method::surface_pressure_from_gradient`; 10: `Method::surface_depth_from_spacing`; 11:
-/// `Fluid::surface_pressure`).
-const VERSION: u32 = 11;
+/// `Fluid::surface_pressure`; 12: the payload's checksum).
+const VERSION: u32 = 12;
+
+/// FNV-1a (64 bits) of the state's payload, stored after it: a state changed in transit (a
+/// flipped bit in a particle's position) is refused rather than restored and stepped.
+fn checksum(payload: &[u8]) -> u64 {
+    payload.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
+}
 
 impl Solver {
     /// Validate the configuration and lay down the initial particles.
@@ -267,7 +273,7 @@ impl Solver {
             // the particles removed in the commit lay beyond the outlet region, outside the
             // observer's grid: the nose of the proposed positions is that of the committed ones
             let f = &st.fluid;
-            o.update_with_front(st.time, front, &f.x, &f.y, &f.u, &f.p);
+            o.update_with_front(st.time, front, &f.x, &f.y, &f.u, f.reported_pressure());
         }
         Ok(dt)
     }
@@ -276,7 +282,7 @@ impl Solver {
         let st = &mut self.st;
         if let Some(o) = st.observer.as_mut() {
             let f = &st.fluid;
-            o.update(st.time, &f.x, &f.y, &f.u, &f.v, &f.p);
+            o.update(st.time, &f.x, &f.y, &f.u, &f.v, f.reported_pressure());
         }
     }
 
@@ -297,6 +303,12 @@ impl Solver {
                 break;
             }
             let steps = (remaining / self.next_dt()).ceil().max(1.0);
+            if !(steps < 1e15) {
+                return Err(Error::InvalidConfig(format!(
+                    "target time {t_end:e} s lies {remaining:e} s ahead, about {steps:.1e} steps of {:.3e} s: too far to step to",
+                    self.next_dt()
+                )));
+            }
             self.step_limited(remaining / steps)?;
             if t_end - self.st.time < 1e-12 * t_end.abs().max(1.0) {
                 self.st.time = t_end;
@@ -366,7 +378,7 @@ impl Solver {
 
     pub fn particles(&self) -> Particles<'_> {
         let f = &self.st.fluid;
-        Particles { x: &f.x, y: &f.y, u: &f.u, v: &f.v, p: &f.p, free_surface: &f.fs }
+        Particles { x: &f.x, y: &f.y, u: &f.u, v: &f.v, p: f.reported_pressure(), free_surface: &f.fs }
     }
 
     /// The complete state as bytes: an 8-byte magic, a u32 format version, then the bincode
@@ -376,6 +388,8 @@ impl Solver {
         b.extend_from_slice(&VERSION.to_le_bytes());
         // serialising plain data into a Vec cannot fail
         b.extend_from_slice(&bincode::serialize(&self.st).unwrap_or_default());
+        let sum = checksum(&b[12..]);
+        b.extend_from_slice(&sum.to_le_bytes());
         b
     }
 
@@ -387,7 +401,13 @@ impl Solver {
         if version != VERSION {
             return Err(Error::BadState(format!("state format version {version}, this build reads {VERSION}")));
         }
-        let payload = &bytes[12..];
+        if bytes.len() < 20 {
+            return Err(Error::BadState("truncated state".into()));
+        }
+        let (payload, sum) = bytes[12..].split_at(bytes.len() - 20);
+        if sum != checksum(payload).to_le_bytes() {
+            return Err(Error::BadState("state does not match its checksum: corrupt or truncated".into()));
+        }
         let st: State = bincode::deserialize(payload).map_err(|e| Error::BadState(format!("corrupt or truncated state: {e}")))?;
         if bincode::serialized_size(&st).ok() != Some(payload.len() as u64) {
             return Err(Error::BadState("state has trailing bytes".into()));

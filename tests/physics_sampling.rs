@@ -59,3 +59,30 @@ fn landing_on_a_hosts_instants_leaves_the_flow_as_it_was() {
         }
     }
 }
+
+/// What a host reads after steps cut to slivers: a pressure of the flow's own size. A sliver's
+/// own p answers a divergence left by the steps before in a fraction of the time, ∝ 1/Δt
+/// (137 ρ g d on the closed end after steps of 10⁻⁶ s, 10⁷ ρ g d after 10⁻¹¹ s, in the
+/// robustness sweep); its impulse, weighted by its share of the stable step, is what the
+/// pressure over that time was. Stepped freely the closed end reads 0.2–0.5 ρ g d, and no
+/// particle can hold much more than the hydrostatic ρ g d with the nose's stagnation head
+/// ½ ρ c² = ρ g d / 8 on top.
+#[test]
+fn the_pressure_after_a_hosts_slivers_is_the_flows_own() {
+    let d = 0.05;
+    let cfg = PipeConfig { length: 5.0 * d, height: d, particles_per_height: 8, ..Default::default() };
+    let (tau, rho_g_d) = ((d / cfg.gravity).sqrt(), cfg.density * cfg.gravity * d);
+    let mut s = Solver::new(SceneConfig::Pipe(cfg), Method::default()).unwrap();
+    s.advance_to(5.0 * tau).unwrap();
+    let (mut worst_wall, mut worst_particle) = (0.0f64, 0.0f64);
+    for sliver in [1e-6, 1e-9] {
+        for _ in 0..100 {
+            s.advance_to(s.time() + sliver).unwrap();
+            worst_wall = worst_wall.max(s.outputs().closed_end_pressure.abs() / rho_g_d);
+            worst_particle = worst_particle.max(s.particles().p.iter().fold(0.0f64, |m, p| m.max(p.abs())) / rho_g_d);
+        }
+    }
+    println!("after slivers: closed end up to {worst_wall:.3} ρgd, any particle up to {worst_particle:.3} ρgd");
+    assert!(worst_wall < 1.0, "the closed end read {worst_wall} ρ g d");
+    assert!(worst_particle < 2.0, "a particle read {worst_particle} ρ g d");
+}

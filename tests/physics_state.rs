@@ -58,6 +58,24 @@ fn restored_state_continues_bit_identically() {
     let mut longer = saved.clone();
     longer.push(0);
     assert!(matches!(b.restore_state(&longer), Err(Error::BadState(_))));
+    // one bit flipped anywhere (the sweep restored and stepped four of six such states)
+    for at in [12, saved.len() / 3, saved.len() / 2, saved.len() - 9, saved.len() - 1] {
+        let mut flipped = saved.clone();
+        flipped[at] ^= 0x10;
+        assert!(matches!(b.restore_state(&flipped), Err(Error::BadState(_))), "a bit flipped at byte {at} of {} was restored", saved.len());
+    }
+    b.restore_state(&saved).unwrap();
+}
+
+/// A target time no run could step to is an error that names it, not a step of zero length.
+#[test]
+fn an_unreachable_target_time_is_refused_by_name() {
+    let mut s = Solver::new(scene(), Method::default()).unwrap();
+    match s.advance_to(1e308) {
+        Err(Error::InvalidConfig(m)) => assert!(m.contains("target time") && m.contains("too far"), "{m}"),
+        other => panic!("advance_to(1e308) gave {other:?}"),
+    }
+    assert_eq!(s.time(), 0.0);
 }
 
 #[test]

@@ -151,7 +151,7 @@ pub const VARIABLES: &[Variable] = &[
     param("cfl", vr::CFL, Type::Real, None, 0.2,
         "Courant number of the time step, dt = cfl dx / max|u| (plus a gravity limit)").range(1e-4, 1.0),
     param("solver_tolerance", vr::SOLVER_TOLERANCE, Type::Real, None, 1e-6,
-        "Relative residual the pressure Poisson solve must reach").range(1e-14, 1e-2),
+        "Relative residual the pressure Poisson solve must reach").range(1e-12, 1e-2),
     param("contact_cone", vr::CONTACT_CONE, Type::Boolean, None, 1.0,
         "Corrected scheme: the pressure cone of the corner where the cavity meets the top wall handled exactly (on: the nose within 2% of Benjamin at the default resolution)"),
     param("threads", vr::THREADS, Type::Integer, None, 0.0,
