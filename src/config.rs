@@ -249,10 +249,14 @@ pub enum SceneConfig {
 /// including the sparse matrix); beyond it the configuration is refused, not attempted.
 pub const MAX_PARTICLES: f64 = 2.0e6;
 
-/// A positive magnitude in SI units, within [1e-9, 1e9]: far beyond that the pressure scale
-/// ρ g d over- or underflows and the solve fails with a NaN that names nothing.
+/// The span of a positive magnitude in SI units (a length, a density, gravity): far beyond it
+/// the pressure scale ρ g d over- or underflows and the solve fails with a NaN that names
+/// nothing.
+pub const MAGNITUDE_SPAN: (f64, f64) = (1e-9, 1e9);
+
+/// A positive magnitude within `MAGNITUDE_SPAN`.
 fn positive(name: &str, v: f64) -> Result<()> {
-    const SPAN: (f64, f64) = (1e-9, 1e9);
+    const SPAN: (f64, f64) = MAGNITUDE_SPAN;
     if v.is_finite() && v >= SPAN.0 && v <= SPAN.1 {
         Ok(())
     } else if v.is_finite() && v > 0.0 {

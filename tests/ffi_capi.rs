@@ -34,6 +34,8 @@ fn invalid_values_give_a_status_and_a_message() {
         (c"shifting", 0.5),
         (c"valve_opening", 1.01),
         (c"cfl", 0.0),
+        (c"tube_width", 1e-300),
+        (c"gravity", 1e300),
     ];
     for (name, value) in cases {
         assert_eq!(unsafe { pipe_isph_config_set(cfg, name.as_ptr(), *value) }, PipeIsphStatus::InvalidConfig);

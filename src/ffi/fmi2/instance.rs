@@ -183,6 +183,11 @@ pub fn check(var: &Variable, value: Value) -> Result<(), String> {
     if var.positive && x <= 0.0 {
         return Err(format!("{} must be positive, got {}", var.name, x));
     }
+    // the core's span for its magnitudes, also for tube_width, which only scales the outputs
+    let (lo, hi) = crate::config::MAGNITUDE_SPAN;
+    if var.positive && var.ty == Type::Real && !(lo..=hi).contains(&x) {
+        return Err(format!("{} must lie in [{lo:e}, {hi:e}] (SI units), got {x:e}", var.name));
+    }
     if let Some(min) = var.min {
         if x < min {
             return Err(format!("{} must be at least {}, got {}", var.name, min, x));
