@@ -254,13 +254,13 @@ pub const MAX_PARTICLES: f64 = 2.0e6;
 /// nothing.
 pub const MAGNITUDE_SPAN: (f64, f64) = (1e-9, 1e9);
 
-/// A positive magnitude within `MAGNITUDE_SPAN`.
-fn positive(name: &str, v: f64) -> Result<()> {
-    const SPAN: (f64, f64) = MAGNITUDE_SPAN;
-    if v.is_finite() && v >= SPAN.0 && v <= SPAN.1 {
+/// A positive magnitude within `MAGNITUDE_SPAN` (also the FFI's check of its positive reals).
+pub(crate) fn positive(name: &str, v: f64) -> Result<()> {
+    let (lo, hi) = MAGNITUDE_SPAN;
+    if v.is_finite() && v >= lo && v <= hi {
         Ok(())
     } else if v.is_finite() && v > 0.0 {
-        Err(Error::InvalidConfig(format!("{name} must lie in [{:e}, {:e}] (SI units), got {v:e}", SPAN.0, SPAN.1)))
+        Err(Error::InvalidConfig(format!("{name} must lie in [{lo:e}, {hi:e}] (SI units), got {v:e}")))
     } else {
         Err(Error::InvalidConfig(format!("{name} must be a positive finite number, got {v}")))
     }

@@ -13,6 +13,7 @@
 
 pub mod config;
 pub mod error;
+pub(crate) mod fnv;
 pub mod isph;
 pub mod observe;
 pub mod outputs;

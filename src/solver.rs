@@ -74,10 +74,10 @@ const MAGIC: &[u8; 8] = b"PISPHST\0";
 /// `Fluid::surface_pressure`; 12: the payload's checksum).
 const VERSION: u32 = 12;
 
-/// FNV-1a (64 bits) of the state's payload, stored after it: a state changed in transit (a
-/// flipped bit in a particle's position) is refused rather than restored and stepped.
+/// FNV-1a of the state's payload, stored after it: a state changed in transit (a flipped bit
+/// in a particle's position) is refused rather than restored and stepped.
 fn checksum(payload: &[u8]) -> u64 {
-    payload.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
+    crate::fnv::fnv1a(crate::fnv::BASIS, payload)
 }
 
 impl Solver {

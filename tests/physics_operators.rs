@@ -32,7 +32,7 @@ fn kernel_sum_gradient_and_laplacian_on_the_lattice() {
         let s: f64 = vol * (k.w(0.0) + nbs.iter().map(|n| n.w).sum::<f64>());
         // corrected gradient of f = 2x − 3y + 1 with wall ghosts carrying the same linear field
         let f = |j: usize| 2.0 * ax[j] - 3.0 * ay[j] + 1.0;
-        let (m, _) = op::correction_inverse(nbs, vol);
+        let m = op::correction(nbs, vol).inverse;
         let g = op::apply(&m, op::gradient_sum(nbs, vol, f(i), f));
         let ge = ((g[0] - 2.0).powi(2) + (g[1] + 3.0).powi(2)).sqrt();
         let q = |j: usize| ax[j] * ax[j] + ay[j] * ay[j];
@@ -72,7 +72,7 @@ fn gradient_about_the_neighbours_fit_is_exact_and_blind_to_a_spike() {
         }
         below_surface += 1;
         let nbs = cells.of(i);
-        let (m, _) = op::correction_inverse(nbs, vol);
+        let m = op::correction(nbs, vol).inverse;
         let about =
             |fi: f64, f: &dyn Fn(usize) -> f64| op::apply(&m, op::gradient_sum(nbs, vol, op::neighbour_fit(nbs, f).unwrap_or(fi), f));
         let g = about(f(i), &f);

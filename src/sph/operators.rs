@@ -22,8 +22,6 @@ pub struct Correction {
     /// the runs of docs/validation.md). Γ = I in a full neighbourhood; where Γ has no positive
     /// eigenvalue (no neighbour) the identity.
     pub inverse: [f64; 4],
-    /// The smallest eigenvalue λ_min of Γ (Marrone et al. 2010 read the free surface off it).
-    pub min_eigen: f64,
     /// I − Γ⁻¹Γ: the part of a linear field's gradient that the corrected gradient misses.
     /// Exactly 0 unless an eigenvalue was raised (then (1 − λ/MIN_EIGEN) along its
     /// eigenvector); I for a particle with no neighbour, whose corrected gradient is 0.
@@ -45,7 +43,7 @@ pub fn correction(nbs: &[Nb], vol: f64) -> Correction {
     let (l1, l2) = (half_tr + r, half_tr - r);
     if !(l1 > 0.0) {
         let id = [1.0, 0.0, 0.0, 1.0];
-        return Correction { inverse: id, min_eigen: 0.0, unresolved: id };
+        return Correction { inverse: id, unresolved: id };
     }
     let m = MIN_EIGEN;
     let (c1, c2) = (l1.max(m), l2.max(m));
@@ -68,14 +66,7 @@ pub fn correction(nbs: &[Nb], vol: f64) -> Correction {
     } else {
         [ua * ex * ex + ub * ey * ey, (ua - ub) * ex * ey, (ua - ub) * ex * ey, ua * ey * ey + ub * ex * ex]
     };
-    Correction { inverse, min_eigen: l2.max(0.0), unresolved }
-}
-
-/// Γᵢ⁻¹ and λ_min of `correction`.
-#[inline]
-pub fn correction_inverse(nbs: &[Nb], vol: f64) -> ([f64; 4], f64) {
-    let c = correction(nbs, vol);
-    (c.inverse, c.min_eigen)
+    Correction { inverse, unresolved }
 }
 
 /// Marrone et al. (2010) scan region of particle i: with n = −∇C/|∇C| the outward normal

@@ -4,29 +4,24 @@
 //! carries the same constant that the description prints, so fmi2Instantiate can refuse a
 //! description from another build.
 
+use crate::fnv::{fnv1a, BASIS};
+
 const SOURCES: &[&str] = &[include_str!("variables.rs"), include_str!("description.rs"), env!("CARGO_PKG_VERSION")];
 
 /// FNV-1a over all sources, 64 bits, from a given offset basis.
-const fn fnv1a(mut h: u64) -> u64 {
+const fn hash(mut h: u64) -> u64 {
     let mut s = 0;
     while s < SOURCES.len() {
-        let b = SOURCES[s].as_bytes();
-        let mut i = 0;
-        while i < b.len() {
-            h ^= b[i] as u64;
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-            i += 1;
-        }
+        h = fnv1a(h, SOURCES[s].as_bytes());
         // separator, so that moving text between files changes the hash
-        h ^= 0xff;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        h = fnv1a(h, &[0xff]);
         s += 1;
     }
     h
 }
 
-const HI: u64 = fnv1a(0xcbf2_9ce4_8422_2325);
-const LO: u64 = fnv1a(0x84222325_cbf29ce4);
+const HI: u64 = hash(BASIS);
+const LO: u64 = hash(0x84222325_cbf29ce4);
 
 const fn hex(n: u64) -> u8 {
     let n = (n & 0xf) as u8;

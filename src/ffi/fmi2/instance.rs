@@ -180,13 +180,9 @@ pub fn check(var: &Variable, value: Value) -> Result<(), String> {
     if !x.is_finite() {
         return Err(format!("{} must be a finite number, got {}", var.name, x));
     }
-    if var.positive && x <= 0.0 {
-        return Err(format!("{} must be positive, got {}", var.name, x));
-    }
-    // the core's span for its magnitudes, also for tube_width, which only scales the outputs
-    let (lo, hi) = crate::config::MAGNITUDE_SPAN;
-    if var.positive && var.ty == Type::Real && !(lo..=hi).contains(&x) {
-        return Err(format!("{} must lie in [{lo:e}, {hi:e}] (SI units), got {x:e}", var.name));
+    if var.positive {
+        // the core's check of its magnitudes, also for tube_width, which only scales the outputs
+        crate::config::positive(var.name, x).map_err(|e| e.to_string())?;
     }
     if let Some(min) = var.min {
         if x < min {
